@@ -1,0 +1,3 @@
+//! The paper's analysis of what experiments measure.
+
+pub mod spectrum;

@@ -1,0 +1,382 @@
+//! One impact: from first touch at sqrt(2 g H) until the chain has left the plate for good.
+
+use super::{Chain, ChainParams, Event, Stepper};
+use crate::analysis::spectrum;
+use crate::error::{Error, Result, check_range};
+use crate::material::impact_speed;
+use serde::Serialize;
+use std::time::Instant;
+
+/// How to run one impact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImpactConfig {
+    /// Model parameters.
+    pub params: ChainParams,
+    /// Drop height H [m]: the chain touches the plate at sqrt(2 g H).
+    pub drop_height: f64,
+    /// Hot plate (vapour law on) or cold (no vapour).
+    pub hot: bool,
+    /// Time-stepping scheme.
+    pub stepper: Stepper,
+    /// Fixed time step [s]; `None` chooses one from the stability limit and `accuracy`.
+    pub dt: Option<f64>,
+    /// Accuracy target when `dt` is `None`: steps per bond transit time delta/c [-].
+    pub accuracy: f64,
+    /// Longest simulated time [s] before a chain still on the plate is declared at rest.
+    pub max_duration: f64,
+    /// Sampling interval of the optional trace [s]; `None` records no trace.
+    pub trace_interval: Option<f64>,
+}
+
+impl ImpactConfig {
+    /// The paper's parameters, the default (implicit) stepper and its automatic step.
+    pub fn new(drop_height: f64, hot: bool) -> Self {
+        ImpactConfig {
+            params: ChainParams::default(),
+            drop_height,
+            hot,
+            stepper: Stepper::Implicit,
+            dt: None,
+            accuracy: DEFAULT_ACCURACY,
+            max_duration: 0.5,
+            trace_interval: None,
+        }
+    }
+}
+
+/// Default accuracy target: steps per bond transit time delta/c.
+pub const DEFAULT_ACCURACY: f64 = 10.0;
+
+/// Safety factor on the stability limit for an automatic step.
+const STABILITY_SAFETY: f64 = 0.5;
+
+/// Interval at which the gap is sampled for its spectrum [s] (Nyquist 100 kHz).
+const SPECTRUM_INTERVAL: f64 = 5e-6;
+
+/// Width of the moving average that stands for the experiments' < 1 kHz low-pass filter [s].
+const LOWPASS_WINDOW: f64 = 5e-4;
+
+/// One sample of an impact's trace (SI units).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TraceRow {
+    /// Time since first touch [s].
+    pub t: f64,
+    /// Height of the bottom mass [m] (the gap when positive).
+    pub gap: f64,
+    /// Vapour overpressure [Pa].
+    pub pressure: f64,
+    /// Area the vapour pushes on [m^2].
+    pub area: f64,
+    /// Centre-of-mass height [m].
+    pub centre_height: f64,
+    /// Centre-of-mass velocity [m/s].
+    pub centre_velocity: f64,
+    /// Force on the plate, averaged over the last step [N].
+    pub plate_force: f64,
+}
+
+/// What one impact measured (SI units).
+#[derive(Debug, Clone, Serialize)]
+pub struct ImpactResult {
+    /// Drop height H [m].
+    pub drop_height: f64,
+    /// Rebound height [m]: centre-of-mass rise above its height at touch, plus V^2/2g at the end.
+    pub rebound_height: f64,
+    /// Impact speed sqrt(2 g H) [m/s].
+    pub impact_speed: f64,
+    /// Centre-of-mass speed at the end, upwards [m/s].
+    pub release_speed: f64,
+    /// From first touch to the last time the bottom mass left the plate [s].
+    pub contact_time: f64,
+    /// Impulse delivered to the plate (penalty and vapour) [N s].
+    pub impulse: f64,
+    /// Impulse over contact time [N].
+    pub mean_force: f64,
+    /// Peak plate force after a 0.5 ms moving average, the experiments' < 1 kHz low-pass [N].
+    pub peak_force: f64,
+    /// Peak plate force averaged over one step, unfiltered (dominated by touch-down spikes) [N].
+    pub peak_force_raw: f64,
+    /// Highest gap between first touch and last lift-off [m].
+    pub max_gap: f64,
+    /// Gap cycles within contact: the gap opened past l* and closed again (complete work
+    /// cycles of Fig. 4a) [-].
+    pub gap_cycles: usize,
+    /// Times the bottom mass rose past l* during build-up [-].
+    pub trap_openings: usize,
+    /// Dominant frequency of the gap's power spectrum during contact [Hz]; null if no gap opened.
+    pub gap_frequency: Option<f64>,
+    /// M g (rebound height - drop height) [J]: positive on gain.
+    pub energy_change: f64,
+    /// Internal vibration energy carried away [J].
+    pub internal_energy: f64,
+    /// Whether the chain was still on the plate after `max_duration` (rebound height 0).
+    pub rested: bool,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Outer time steps taken [-].
+    pub steps: u64,
+    /// Time step used [s].
+    pub dt: f64,
+    /// Times an automatic step was halved after the chain stiffened beyond its limit [-].
+    pub dt_halvings: u32,
+    /// Stepper name.
+    pub stepper: &'static str,
+    /// Number of masses.
+    pub n: usize,
+    /// Hot plate?
+    pub hot: bool,
+    /// Wall-clock time of the run [s].
+    pub wall_seconds: f64,
+}
+
+/// An impact's result with its optional traces.
+#[derive(Debug, Clone)]
+pub struct Impact {
+    /// The numbers.
+    pub result: ImpactResult,
+    /// Samples at `trace_interval` (empty if none was asked for).
+    pub trace: Vec<TraceRow>,
+    /// The gap sampled every 5 us between first touch and last lift-off [m].
+    pub gap_during_contact: Vec<f64>,
+    /// Sampling interval of `gap_during_contact` [s].
+    pub gap_interval: f64,
+}
+
+/// Automatic time step [s] for an impact at `speed` [m/s]: the smaller of a safe fraction of
+/// the stability limit at the compression estimated from the shock strain V/c, and the accuracy
+/// target.
+pub fn auto_dt(params: &ChainParams, stepper: Stepper, speed: f64, accuracy: f64) -> f64 {
+    let lambda_est = (1.0 - 1.5 * speed / params.sound_speed()).max(0.3);
+    let stab = match stepper {
+        Stepper::Explicit => params.explicit_stability_limit(lambda_est),
+        Stepper::Implicit => params.chain_stability_limit(lambda_est),
+    };
+    (STABILITY_SAFETY * stab).min(params.bond_transit_time() / accuracy)
+}
+
+/// Runs one impact. A given `dt` beyond the stability limit is refused; an automatic one is
+/// halved and the impact rerun if the chain stiffens beyond it.
+pub fn run_impact(cfg: &ImpactConfig) -> Result<Impact> {
+    cfg.params.validate()?;
+    check_range("height", cfg.drop_height, 0.0, 100.0)?;
+    check_range("accuracy", cfg.accuracy, 1e-3, 1e6)?;
+    check_range("max_duration", cfg.max_duration, 1e-6, 1e3)?;
+    let speed = impact_speed(cfg.drop_height);
+    let start = Instant::now();
+    match cfg.dt {
+        Some(dt) => {
+            check_range("dt", dt, 1e-15, 1.0)?;
+            let limit = match cfg.stepper {
+                Stepper::Explicit => cfg.params.explicit_stability_limit(1.0),
+                Stepper::Implicit => cfg.params.chain_stability_limit(1.0),
+            };
+            if dt > limit {
+                return Err(Error::UnstableStep {
+                    dt,
+                    limit,
+                    stepper: cfg.stepper.name().into(),
+                    context: " of the unstrained chain".into(),
+                });
+            }
+            run_with_dt(cfg, dt, 0, start)
+        }
+        None => {
+            let mut dt = auto_dt(&cfg.params, cfg.stepper, speed, cfg.accuracy);
+            for halvings in 0..12 {
+                match run_with_dt(cfg, dt, halvings, start) {
+                    Err(Error::UnstableStep { .. }) | Err(Error::Simulation(_))
+                        if halvings < 11 =>
+                    {
+                        dt *= 0.5
+                    }
+                    other => return other,
+                }
+            }
+            unreachable!("the loop returns on its last pass")
+        }
+    }
+}
+
+fn run_with_dt(cfg: &ImpactConfig, dt: f64, dt_halvings: u32, start: Instant) -> Result<Impact> {
+    let p = &cfg.params;
+    let speed = impact_speed(cfg.drop_height);
+    let mut chain = Chain::new(*p, cfg.stepper, cfg.hot, true, 0.0, -speed)?;
+    let radius = p.sphere.radius();
+    let centre0 = chain.centre_height();
+    let max_steps = (cfg.max_duration / dt).ceil() as u64;
+    let g = p.gravity;
+
+    let mut steps: u64 = 0;
+    let mut impulse = 0.0;
+    let mut peak_raw: f64 = 0.0;
+    let mut last_leave: Option<f64> = None;
+    let mut gap_cycles = 0usize;
+    let mut opened_since_touch = false;
+    let mut trap_openings = 0usize;
+    let mut max_gap: f64 = 0.0;
+    let mut excursion_max: f64 = 0.0;
+    // Plate impulse in bins of the low-pass window / 5, for the filtered peak.
+    let bin = LOWPASS_WINDOW / 5.0;
+    let mut force_bins: Vec<f64> = Vec::new();
+    // Gap samples for the spectrum, until the last lift-off (trimmed at the end).
+    let mut gap_samples: Vec<f64> = vec![0.0];
+    let sample_dt = SPECTRUM_INTERVAL.max(dt);
+    let mut trace = Vec::new();
+    let mut next_trace = 0.0;
+    let mut prev = (chain.time, chain.gap());
+    let mut rested = false;
+
+    loop {
+        if steps >= max_steps {
+            if chain.in_contact || chain.gap() <= 0.0 {
+                rested = true;
+                break;
+            }
+            return Err(Error::Simulation(format!(
+                "the impact from {} m did not end within {} s of simulated time",
+                cfg.drop_height, cfg.max_duration
+            )));
+        }
+        chain.step(dt)?;
+        steps += 1;
+        let t = chain.time;
+        let j = chain.last_plate_impulse;
+        impulse += j;
+        peak_raw = peak_raw.max(j / dt);
+        let b = ((t - 0.5 * dt) / bin).floor().max(0.0) as usize;
+        if force_bins.len() <= b {
+            force_bins.resize(b + 1, 0.0);
+        }
+        force_bins[b] += j;
+
+        for &(ev, _) in &chain.last_events {
+            match ev {
+                Event::Touch => {
+                    max_gap = max_gap.max(excursion_max);
+                    excursion_max = 0.0;
+                    if opened_since_touch {
+                        gap_cycles += 1;
+                        opened_since_touch = false;
+                    }
+                }
+                Event::Leave => last_leave = Some(t),
+                Event::TrapOpen => {
+                    trap_openings += 1;
+                    opened_since_touch = true;
+                }
+            }
+        }
+        let gap = chain.gap();
+        excursion_max = excursion_max.max(gap);
+
+        // Uniform samples of the gap, linearly interpolated between step ends.
+        while (gap_samples.len() as f64) * sample_dt <= t {
+            let ts = gap_samples.len() as f64 * sample_dt;
+            let w = if t > prev.0 {
+                (ts - prev.0) / (t - prev.0)
+            } else {
+                1.0
+            };
+            gap_samples.push(prev.1 + w * (gap - prev.1));
+        }
+        prev = (t, gap);
+
+        if let Some(iv) = cfg.trace_interval {
+            if t >= next_trace {
+                trace.push(TraceRow {
+                    t,
+                    gap,
+                    pressure: chain.pressure,
+                    area: chain.contact_area(),
+                    centre_height: chain.centre_height(),
+                    centre_velocity: chain.centre_velocity(),
+                    plate_force: j / dt,
+                });
+                next_trace = t + iv;
+            }
+        }
+
+        // End: off the plate, rising, and the bottom can no longer reach the plate before the
+        // apex, since its reach below the centre is bounded by the internal energy.
+        if !chain.in_contact && gap > 0.0 {
+            let yc = chain.centre_height();
+            let vc = chain.centre_velocity();
+            if yc > radius {
+                if vc <= 0.0 {
+                    break; // apex: whatever comes next is the next impact
+                }
+                let reach = chain.bottom_reach(chain.internal_energy());
+                if yc - radius > reach {
+                    break;
+                }
+            }
+        }
+    }
+
+    let yc = chain.centre_height();
+    let vc = chain.centre_velocity();
+    let rebound_height = if rested {
+        0.0
+    } else {
+        (yc - centre0) + vc.max(0.0) * vc.max(0.0) / (2.0 * g)
+    };
+    let contact_time = if rested {
+        chain.time
+    } else {
+        last_leave.unwrap_or(chain.time)
+    };
+    let n_contact = ((contact_time / sample_dt).floor() as usize + 1).min(gap_samples.len());
+    gap_samples.truncate(n_contact);
+    let gap_frequency = if max_gap > 0.0 {
+        spectrum::dominant_frequency(&gap_samples, sample_dt, 1.0 / contact_time.max(dt))
+    } else {
+        None
+    };
+    let per_window = 5usize;
+    let peak_force = force_bins
+        .windows(per_window.min(force_bins.len()).max(1))
+        .map(|w| w.iter().sum::<f64>() / (w.len() as f64 * bin))
+        .fold(0.0, f64::max);
+    let mass = p.sphere.mass;
+    let result = ImpactResult {
+        drop_height: cfg.drop_height,
+        rebound_height,
+        impact_speed: speed,
+        release_speed: vc,
+        contact_time,
+        impulse,
+        mean_force: if contact_time > 0.0 {
+            impulse / contact_time
+        } else {
+            0.0
+        },
+        peak_force,
+        peak_force_raw: peak_raw,
+        max_gap,
+        gap_cycles,
+        trap_openings,
+        gap_frequency,
+        energy_change: mass * g * (rebound_height - cfg.drop_height),
+        internal_energy: chain.internal_energy(),
+        rested,
+        duration: chain.time,
+        steps,
+        dt,
+        dt_halvings,
+        stepper: cfg.stepper.name(),
+        n: p.masses,
+        hot: cfg.hot,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    };
+    if !result.rebound_height.is_finite() || !result.impulse.is_finite() {
+        return Err(Error::Simulation(
+            "the impact produced a non-finite result".into(),
+        ));
+    }
+    Ok(Impact {
+        result,
+        trace,
+        gap_during_contact: gap_samples,
+        gap_interval: sample_dt,
+    })
+}

@@ -1,0 +1,4 @@
+//! Tables and figures.
+
+pub mod plot;
+pub mod table;

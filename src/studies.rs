@@ -1,0 +1,357 @@
+//! The paper's single-impact studies: Fig. 4d (sweep), Supp. Fig. 5 (kappa calibration),
+//! Supp. Fig. 6 (N-convergence), and the steppers' speed-accuracy trade.
+
+use crate::chain::{ChainParams, ImpactConfig, ImpactResult, Stepper, run_impact};
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Numerical settings shared by the studies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Numerics {
+    /// Time-stepping scheme.
+    pub stepper: Stepper,
+    /// Fixed time step [s], or automatic.
+    pub dt: Option<f64>,
+    /// Accuracy target for automatic steps (steps per bond transit time).
+    pub accuracy: f64,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            stepper: Stepper::Implicit,
+            dt: None,
+            accuracy: crate::chain::DEFAULT_ACCURACY,
+        }
+    }
+}
+
+/// Runs one impact with these parameters and numerics.
+pub fn impact(
+    params: &ChainParams,
+    num: &Numerics,
+    height: f64,
+    hot: bool,
+) -> Result<ImpactResult> {
+    let mut cfg = ImpactConfig::new(height, hot);
+    cfg.params = *params;
+    cfg.stepper = num.stepper;
+    cfg.dt = num.dt;
+    cfg.accuracy = num.accuracy;
+    Ok(run_impact(&cfg)?.result)
+}
+
+/// `n` heights from `from` to `to` [m], evenly spaced on a log scale.
+pub fn log_space(from: f64, to: f64, n: usize) -> Result<Vec<f64>> {
+    if !(from > 0.0 && to > from && from.is_finite() && to.is_finite()) {
+        return Err(Error::invalid(
+            "from/to",
+            format!("{from}..{to}"),
+            "0 < from < to, finite [m]",
+        ));
+    }
+    if n < 2 {
+        return Err(Error::invalid("points", n, "at least 2"));
+    }
+    let (a, b) = (from.ln(), to.ln());
+    Ok((0..n)
+        .map(|i| (a + (b - a) * i as f64 / (n - 1) as f64).exp())
+        .collect())
+}
+
+/// One drop height of Fig. 4d.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepPoint {
+    /// Drop height H [m].
+    pub drop_height: f64,
+    /// Rebound height on the cold plate [m].
+    pub rebound_cold: f64,
+    /// Rebound height on the hot plate [m].
+    pub rebound_hot: f64,
+    /// Kinetic energy lost on the cold plate, M g (H - H_cold) [J].
+    pub energy_loss: f64,
+    /// Energy injected, eq. 3: M g (H_hot - eps(H)^2 H) with eps(H)^2 H = H_cold [J].
+    pub energy_injection: f64,
+    /// Cold and hot contact times [s].
+    pub contact_time_cold: f64,
+    /// Hot contact time [s].
+    pub contact_time_hot: f64,
+    /// Cold and hot peak plate force (low-passed) [N].
+    pub peak_force_cold: f64,
+    /// Hot peak plate force (low-passed) [N].
+    pub peak_force_hot: f64,
+    /// Hot gap cycles [-].
+    pub gap_cycles_hot: usize,
+}
+
+/// Fig. 4d: cold and hot impacts over `heights`, in parallel.
+pub fn sweep(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Result<Vec<SweepPoint>> {
+    let runs: Vec<(f64, bool)> = heights
+        .iter()
+        .flat_map(|&h| [(h, false), (h, true)])
+        .collect();
+    let results: Vec<ImpactResult> = runs
+        .par_iter()
+        .map(|&(h, hot)| impact(params, num, h, hot))
+        .collect::<Result<_>>()?;
+    let mg = params.sphere.mass * params.gravity;
+    Ok(results
+        .chunks(2)
+        .map(|pair| {
+            let (cold, hot) = (&pair[0], &pair[1]);
+            SweepPoint {
+                drop_height: cold.drop_height,
+                rebound_cold: cold.rebound_height,
+                rebound_hot: hot.rebound_height,
+                energy_loss: mg * (cold.drop_height - cold.rebound_height),
+                energy_injection: mg * (hot.rebound_height - cold.rebound_height),
+                contact_time_cold: cold.contact_time,
+                contact_time_hot: hot.contact_time,
+                peak_force_cold: cold.peak_force,
+                peak_force_hot: hot.peak_force,
+                gap_cycles_hot: hot.gap_cycles,
+            }
+        })
+        .collect())
+}
+
+/// Lowest drop height [m] where the injection curve falls below the loss curve, linearly
+/// interpolated between sweep points; `None` if it never does in range.
+pub fn equilibrium_height(points: &[SweepPoint]) -> Option<f64> {
+    let excess = |p: &SweepPoint| p.energy_injection - p.energy_loss;
+    points.windows(2).find_map(|w| {
+        let (a, b) = (excess(&w[0]), excess(&w[1]));
+        (a > 0.0 && b <= 0.0).then(|| {
+            let s = a / (a - b);
+            w[0].drop_height + s * (w[1].drop_height - w[0].drop_height)
+        })
+    })
+}
+
+/// Every height [m] where the injection curve crosses the loss curve, in either direction.
+pub fn crossings(points: &[SweepPoint]) -> Vec<f64> {
+    let excess = |p: &SweepPoint| p.energy_injection - p.energy_loss;
+    points
+        .windows(2)
+        .filter_map(|w| {
+            let (a, b) = (excess(&w[0]), excess(&w[1]));
+            ((a > 0.0) != (b > 0.0)).then(|| {
+                let s = a / (a - b);
+                w[0].drop_height + s * (w[1].drop_height - w[0].drop_height)
+            })
+        })
+        .collect()
+}
+
+/// One kappa of Supp. Fig. 5c.
+#[derive(Debug, Clone, Serialize)]
+pub struct KappaPoint {
+    /// Spring constant kappa [N].
+    pub kappa: f64,
+    /// Sum over heights of (F_av,chain - F_av,Hertz)^2 [N^2].
+    pub residual: f64,
+    /// Largest |F_chain / F_Hertz - 1| over the heights [-].
+    pub max_relative_error: f64,
+    /// Chain mean forces at each height [N].
+    pub mean_forces: Vec<f64>,
+    /// Chain contact times at each height [s].
+    pub contact_times: Vec<f64>,
+}
+
+/// Supp. Fig. 5: cold mean force against Hertz's over `heights` for each of `kappas`.
+pub fn calibrate_kappa(
+    params: &ChainParams,
+    num: &Numerics,
+    kappas: &[f64],
+    heights: &[f64],
+) -> Result<Vec<KappaPoint>> {
+    let runs: Vec<(f64, f64)> = kappas
+        .iter()
+        .flat_map(|&k| heights.iter().map(move |&h| (k, h)))
+        .collect();
+    let results: Vec<ImpactResult> = runs
+        .par_iter()
+        .map(|&(k, h)| {
+            let p = ChainParams {
+                kappa: k,
+                ..*params
+            };
+            impact(&p, num, h, false)
+        })
+        .collect::<Result<_>>()?;
+    Ok(kappas
+        .iter()
+        .zip(results.chunks(heights.len()))
+        .map(|(&kappa, rs)| {
+            let mut residual = 0.0;
+            let mut max_rel: f64 = 0.0;
+            for r in rs {
+                let hertz = params.sphere.hertz_mean_force(r.drop_height);
+                residual += (r.mean_force - hertz).powi(2);
+                max_rel = max_rel.max((r.mean_force / hertz - 1.0).abs());
+            }
+            KappaPoint {
+                kappa,
+                residual,
+                max_relative_error: max_rel,
+                mean_forces: rs.iter().map(|r| r.mean_force).collect(),
+                contact_times: rs.iter().map(|r| r.contact_time).collect(),
+            }
+        })
+        .collect())
+}
+
+/// The kappa of least residual, refined by a parabola through it and its neighbours [N].
+pub fn best_kappa(points: &[KappaPoint]) -> Option<f64> {
+    let (i, _) = points
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual))?;
+    if i == 0 || i + 1 == points.len() {
+        return Some(points[i].kappa);
+    }
+    let (x0, x1, x2) = (points[i - 1].kappa, points[i].kappa, points[i + 1].kappa);
+    let (y0, y1, y2) = (
+        points[i - 1].residual,
+        points[i].residual,
+        points[i + 1].residual,
+    );
+    let denom = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / denom;
+    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / denom;
+    if a > 0.0 {
+        Some((-b / (2.0 * a)).clamp(x0, x2))
+    } else {
+        Some(x1)
+    }
+}
+
+/// One N of Supp. Fig. 6c-d.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConvergePoint {
+    /// Number of masses N.
+    pub n: usize,
+    /// Energy lost on the cold plate [J].
+    pub energy_loss: f64,
+    /// Energy injected on the hot plate [J].
+    pub energy_injection: f64,
+    /// Hot gap frequency [Hz].
+    pub gap_frequency: Option<f64>,
+    /// Hot maximum gap [m].
+    pub max_gap: f64,
+    /// Hot rebound height [m].
+    pub rebound_hot: f64,
+    /// Cold rebound height [m].
+    pub rebound_cold: f64,
+}
+
+/// Supp. Fig. 6: loss, injection, gap frequency and maximum gap at `height` for each N.
+pub fn converge(
+    params: &ChainParams,
+    num: &Numerics,
+    ns: &[usize],
+    height: f64,
+) -> Result<Vec<ConvergePoint>> {
+    let runs: Vec<(usize, bool)> = ns.iter().flat_map(|&n| [(n, false), (n, true)]).collect();
+    let results: Vec<ImpactResult> = runs
+        .par_iter()
+        .map(|&(n, hot)| {
+            let p = ChainParams {
+                masses: n,
+                ..*params
+            };
+            impact(&p, num, height, hot)
+        })
+        .collect::<Result<_>>()?;
+    let mg = params.sphere.mass * params.gravity;
+    Ok(results
+        .chunks(2)
+        .map(|pair| {
+            let (cold, hot) = (&pair[0], &pair[1]);
+            ConvergePoint {
+                n: cold.n,
+                energy_loss: mg * (height - cold.rebound_height),
+                energy_injection: mg * (hot.rebound_height - cold.rebound_height),
+                gap_frequency: hot.gap_frequency,
+                max_gap: hot.max_gap,
+                rebound_hot: hot.rebound_height,
+                rebound_cold: cold.rebound_height,
+            }
+        })
+        .collect())
+}
+
+/// One setting of the speed-accuracy trade.
+#[derive(Debug, Clone, Serialize)]
+pub struct TradeoffRow {
+    /// Stepper name.
+    pub stepper: &'static str,
+    /// Number of masses N.
+    pub n: usize,
+    /// Time step [s].
+    pub dt: f64,
+    /// Whether the step was chosen automatically (the default settings).
+    pub automatic: bool,
+    /// Wall time of the hot impact [s].
+    pub wall_seconds: f64,
+    /// Outer steps of the hot impact.
+    pub steps: u64,
+    /// Hot rebound height [m].
+    pub rebound_height: f64,
+    /// Relative error of the hot rebound height against the reference [-].
+    pub rebound_error: f64,
+    /// Energy injected (hot minus cold rebound, times M g) [J].
+    pub energy_injection: f64,
+    /// Relative error of the energy injection against the reference [-].
+    pub injection_error: f64,
+    /// Reference wall time over this row's wall time [-].
+    pub speedup: f64,
+}
+
+/// The reference of the trade: explicit stepper, dt = 1e-8 s, N = 201.
+pub const REFERENCE_DT: f64 = 1e-8;
+
+/// The speed-accuracy trade of one hot impact at `height`: each (stepper, N, dt) setting
+/// (dt `None` = automatic) against the reference. Runs one after another so wall times are
+/// comparable. The first row is the reference itself.
+pub fn tradeoff(
+    params: &ChainParams,
+    height: f64,
+    settings: &[(Stepper, usize, Option<f64>)],
+) -> Result<Vec<TradeoffRow>> {
+    let reference = (Stepper::Explicit, 201usize, Some(REFERENCE_DT));
+    let mut rows: Vec<TradeoffRow> = Vec::new();
+    let mg = params.sphere.mass * params.gravity;
+    let mut reference_row: Option<(f64, f64, f64)> = None; // rebound, injection, wall
+    for &(stepper, n, dt) in std::iter::once(&reference).chain(settings) {
+        let p = ChainParams {
+            masses: n,
+            ..*params
+        };
+        let num = Numerics {
+            stepper,
+            dt,
+            ..Numerics::default()
+        };
+        let hot = impact(&p, &num, height, true)?;
+        let cold = impact(&p, &num, height, false)?;
+        let injection = mg * (hot.rebound_height - cold.rebound_height);
+        let (ref_reb, ref_inj, ref_wall) =
+            *reference_row.get_or_insert((hot.rebound_height, injection, hot.wall_seconds));
+        rows.push(TradeoffRow {
+            stepper: stepper.name(),
+            n,
+            dt: hot.dt,
+            automatic: dt.is_none(),
+            wall_seconds: hot.wall_seconds,
+            steps: hot.steps,
+            rebound_height: hot.rebound_height,
+            rebound_error: (hot.rebound_height / ref_reb - 1.0).abs(),
+            energy_injection: injection,
+            injection_error: (injection / ref_inj - 1.0).abs(),
+            speedup: ref_wall / hot.wall_seconds,
+        });
+    }
+    Ok(rows)
+}

@@ -1,0 +1,251 @@
+//! The chain model's physics: conservation, limits, the paper's single-impact numbers.
+
+use leidenfrost::chain::{Chain, ChainParams, ImpactConfig, Stepper, run_impact};
+use leidenfrost::error::Error;
+
+fn impact(h: f64, hot: bool) -> leidenfrost::chain::ImpactResult {
+    run_impact(&ImpactConfig::new(h, hot))
+        .expect("impact runs")
+        .result
+}
+
+#[test]
+fn rigid_free_flight_keeps_momentum_and_energy_to_round_off() {
+    // No plate: an unstrained chain thrown upwards follows the parabola exactly under
+    // kick-drift-kick; over 100 contact times (0.7 s) momentum is p0 - M g t and energy is kept.
+    for stepper in [Stepper::Explicit, Stepper::Implicit] {
+        let p = ChainParams::default();
+        let mut c = Chain::new(p, stepper, true, false, 0.01, 3.0).unwrap();
+        let (p0, e0) = (c.momentum(), c.total_energy());
+        let dt = 1e-5;
+        let steps = 70_000;
+        for _ in 0..steps {
+            c.step(dt).unwrap();
+        }
+        let t = c.time;
+        let expected = p0 - p.sphere.mass * p.gravity * t;
+        assert!(
+            (c.momentum() - expected).abs() < 1e-12 * p0.abs(),
+            "{stepper:?}"
+        );
+        assert!(
+            (c.total_energy() - e0).abs() < 1e-11 * e0,
+            "{stepper:?}: {} vs {e0}",
+            c.total_energy()
+        );
+        assert_eq!(c.pressure, 0.0, "no plate, no vapour");
+    }
+}
+
+#[test]
+fn vibrating_free_flight_keeps_momentum_to_round_off_and_energy_bounded() {
+    // No gravity, no plate, a large internal vibration: internal forces cancel pairwise, so
+    // momentum is exact; the symplectic scheme keeps energy within O(dt^2) with no drift.
+    let p = ChainParams {
+        gravity: 0.0,
+        ..ChainParams::default()
+    };
+    let mut c = Chain::new(p, Stepper::Explicit, false, false, 0.0, 0.5).unwrap();
+    for (i, v) in c.v.iter_mut().enumerate() {
+        *v += 0.3 * (i as f64 * 0.37).sin();
+    }
+    let (p0, e0) = (c.momentum(), c.total_energy());
+    let dt = 2e-7;
+    let mut worst: f64 = 0.0;
+    for _ in 0..50_000 {
+        c.step(dt).unwrap();
+        worst = worst.max((c.total_energy() / e0 - 1.0).abs());
+    }
+    assert!(
+        (c.momentum() - p0).abs() < 1e-13,
+        "momentum drift {}",
+        c.momentum() - p0
+    );
+    assert!(worst < 1e-5, "energy error {worst}");
+}
+
+#[test]
+fn without_vapour_every_impact_loses_energy() {
+    for h in [1e-5, 1e-4, 1e-3, 0.01, 0.035, 0.1, 0.3, 1.0] {
+        let cold = impact(h, false);
+        let mut cfg = ImpactConfig::new(h, true);
+        cfg.params.build_rate = 0.0;
+        let alpha0 = run_impact(&cfg).unwrap().result;
+        for r in [&cold, &alpha0] {
+            assert!(
+                r.energy_change < 0.0,
+                "H = {h}: energy change {}",
+                r.energy_change
+            );
+            assert!(r.rebound_height < h);
+        }
+        assert_eq!(
+            alpha0.rebound_height, cold.rebound_height,
+            "alpha = 0 is the cold plate"
+        );
+    }
+}
+
+#[test]
+fn hot_plate_injects_energy_at_three_and_a_half_centimetres() {
+    let (cold, hot) = (impact(0.035, false), impact(0.035, true));
+    let p = ChainParams::default();
+    let injection = p.sphere.mass * p.gravity * (hot.rebound_height - cold.rebound_height);
+    // Paper: ~1e2 uJ (~6 mm of added bounce height) at the steady bounce.
+    assert!(injection > 50e-6, "injection {injection} J");
+    assert!(hot.energy_change > cold.energy_change);
+}
+
+#[test]
+fn hot_plate_drives_net_gain_below_a_few_centimetres() {
+    // The climb of Fig. 1f: from low drops the sphere rebounds higher than it fell.
+    for h in [0.002, 0.01] {
+        let hot = impact(h, true);
+        assert!(hot.energy_change > 0.0, "H = {h}: {}", hot.energy_change);
+        assert!(hot.rebound_height > h);
+    }
+}
+
+#[test]
+fn hot_gap_oscillates_at_paper_frequency_and_height() {
+    let hot = impact(0.035, true);
+    let f = hot.gap_frequency.expect("the gap oscillates");
+    assert!((2000.0..=3000.0).contains(&f), "gap frequency {f} Hz");
+    assert!(
+        (50e-6..=200e-6).contains(&hot.max_gap),
+        "max gap {} m",
+        hot.max_gap
+    );
+    assert!(hot.gap_cycles >= 5, "gap cycles {}", hot.gap_cycles);
+    let cold = impact(0.035, false);
+    assert_eq!(cold.gap_cycles, 0, "no vapour, no work cycles");
+}
+
+#[test]
+fn cold_mean_force_follows_hertz_at_kappa_0_6() {
+    let sphere = ChainParams::default().sphere;
+    for h in [0.02, 0.035, 0.05, 0.07, 0.1] {
+        let r = impact(h, false);
+        let hertz = sphere.hertz_mean_force(h);
+        let rel = r.mean_force / hertz - 1.0;
+        assert!(
+            rel.abs() < 0.15,
+            "H = {h}: chain {} N, Hertz {hertz} N",
+            r.mean_force
+        );
+    }
+}
+
+#[test]
+fn energy_loss_converges_in_n() {
+    let loss = |n: usize| {
+        let mut cfg = ImpactConfig::new(0.035, false);
+        cfg.params.masses = n;
+        let r = run_impact(&cfg).unwrap().result;
+        0.035 - r.rebound_height
+    };
+    let (l101, l201) = (loss(101), loss(201));
+    let change = (l201 / l101 - 1.0).abs();
+    assert!(
+        change < 0.05,
+        "loss changes by {change} from N = 101 to 201"
+    );
+}
+
+#[test]
+fn steppers_agree_on_rebound_height() {
+    for hot in [false, true] {
+        let mut cfg = ImpactConfig::new(0.035, hot);
+        let implicit = run_impact(&cfg).unwrap().result;
+        cfg.stepper = Stepper::Explicit;
+        let explicit = run_impact(&cfg).unwrap().result;
+        let rel = (implicit.rebound_height / explicit.rebound_height - 1.0).abs();
+        assert!(rel < 0.02, "hot = {hot}: {rel}");
+        assert!(
+            implicit.dt > 10.0 * explicit.dt,
+            "the implicit step is set by the chain"
+        );
+    }
+}
+
+#[test]
+fn over_large_explicit_step_is_refused() {
+    let mut cfg = ImpactConfig::new(0.035, true);
+    cfg.stepper = Stepper::Explicit;
+    let limit = cfg.params.explicit_stability_limit(1.0);
+    cfg.dt = Some(1.01 * limit);
+    match run_impact(&cfg) {
+        Err(Error::UnstableStep { dt, limit: l, .. }) => assert!(dt > l),
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    cfg.dt = Some(0.9 * limit);
+    assert!(run_impact(&cfg).is_ok(), "just below the limit runs");
+}
+
+#[test]
+fn implicit_step_too_large_for_the_compressed_chain_is_refused() {
+    let mut cfg = ImpactConfig::new(0.035, true);
+    cfg.dt = Some(0.99 * cfg.params.chain_stability_limit(1.0));
+    match run_impact(&cfg) {
+        Err(Error::UnstableStep { context, .. }) => assert!(context.contains("compressed")),
+        other => panic!("expected a refusal once the chain stiffens, got {other:?}"),
+    }
+}
+
+#[test]
+fn extremes_end_with_a_result_or_a_clear_error() {
+    let mut cases = Vec::new();
+    for h in [1e-5, 1.0] {
+        for n in [3, 2001] {
+            cases.push((h, n, 1.5e8, 5e-5));
+        }
+        cases.push((h, 201, 1e10, 5e-5));
+        cases.push((h, 201, 1.5e8, 1e-9));
+        cases.push((h, 201, 1e10, 1e-9));
+    }
+    for (h, n, alpha, tau) in cases {
+        // N = 2001 at 1 m needs ~5e5 steps; keep it but only hot (the stiffer case).
+        for hot in [false, true] {
+            if n == 2001 && h == 1.0 && !hot {
+                continue;
+            }
+            let mut cfg = ImpactConfig::new(h, hot);
+            cfg.params.masses = n;
+            cfg.params.build_rate = alpha;
+            cfg.params.escape_time = tau;
+            match run_impact(&cfg) {
+                Ok(imp) => {
+                    let r = imp.result;
+                    for (name, x) in [
+                        ("rebound", r.rebound_height),
+                        ("contact", r.contact_time),
+                        ("impulse", r.impulse),
+                        ("mean force", r.mean_force),
+                        ("peak", r.peak_force),
+                        ("gap", r.max_gap),
+                        ("energy", r.energy_change),
+                    ] {
+                        assert!(x.is_finite(), "{name} not finite for {h} {n} {alpha} {tau}");
+                    }
+                    assert!(r.rebound_height >= 0.0);
+                }
+                Err(e) => {
+                    let msg = e.to_string();
+                    assert!(!msg.is_empty() && !msg.contains("NaN"), "{msg}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn invalid_parameters_are_refused_with_their_name() {
+    let mut cfg = ImpactConfig::new(0.035, true);
+    cfg.params.masses = 2;
+    let e = run_impact(&cfg).unwrap_err().to_string();
+    assert!(e.contains("n = 2"), "{e}");
+    let mut cfg = ImpactConfig::new(-1.0, true);
+    assert!(run_impact(&cfg).unwrap_err().to_string().contains("height"));
+    cfg.drop_height = f64::NAN;
+    assert!(run_impact(&cfg).is_err());
+}

@@ -1,0 +1,170 @@
+//! The command line's contracts: JSON keys, exit code 2 on bad input, no partial files.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = run(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("leidenfrost-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn impact_json_has_the_contract_keys_and_writes_trace_and_plot() {
+    let trace = temp("trace.csv");
+    let plot = temp("fig4c.png");
+    let v = json(&[
+        "impact",
+        "--height",
+        "0.035",
+        "--hot",
+        "--json",
+        "--trace",
+        trace.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    for key in [
+        "drop_height",
+        "rebound_height",
+        "contact_time",
+        "mean_force",
+        "peak_force",
+        "max_gap",
+        "gap_frequency",
+        "gap_cycles",
+        "energy_change",
+        "steps",
+        "wall_seconds",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["drop_height"], 0.035);
+    let csv = std::fs::read_to_string(&trace).unwrap();
+    assert!(csv.starts_with("t,gap,pressure,area,centre_height,centre_velocity,plate_force"));
+    assert!(csv.lines().count() > 1000);
+    assert_eq!(&std::fs::read(&plot).unwrap()[..4], b"\x89PNG");
+}
+
+#[test]
+fn cold_and_explicit_flags_are_honoured() {
+    let v = json(&["impact", "--cold", "--stepper", "explicit", "--json"]);
+    assert_eq!(v["hot"], false);
+    assert_eq!(v["stepper"], "explicit");
+    assert_eq!(v["gap_cycles"], 0);
+}
+
+#[test]
+fn over_large_step_exits_2_with_a_clear_message() {
+    let out = run(&["impact", "--stepper", "explicit", "--dt", "1e-6", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("stability limit"), "{err}");
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn bad_parameters_exit_2_and_leave_no_file() {
+    let trace = temp("never.csv");
+    for args in [
+        vec!["impact", "--height", "-1"],
+        vec!["impact", "--n", "2"],
+        vec!["impact", "--tau", "0"],
+        vec!["sweep", "--from", "0.1", "--to", "0.01"],
+        vec!["impact", "--height", "nan"],
+    ] {
+        let mut a = args.clone();
+        a.extend(["--json"]);
+        if a[0] == "impact" {
+            a.extend(["--trace", trace.to_str().unwrap()]);
+        }
+        let out = run(&a);
+        assert_eq!(out.status.code(), Some(2), "{a:?}");
+        assert!(!String::from_utf8_lossy(&out.stderr).is_empty());
+        assert!(!trace.exists(), "{a:?} left a file");
+    }
+}
+
+#[test]
+fn sweep_reports_points_and_equilibrium() {
+    let out = temp("curves.csv");
+    let plot = temp("fig4d.png");
+    let v = json(&[
+        "sweep",
+        "--from",
+        "0.005",
+        "--to",
+        "0.08",
+        "--points",
+        "6",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    let points = v["points"].as_array().unwrap();
+    assert_eq!(points.len(), 6);
+    for p in points {
+        for k in [
+            "drop_height",
+            "rebound_cold",
+            "rebound_hot",
+            "energy_loss",
+            "energy_injection",
+        ] {
+            assert!(p[k].is_number(), "{k}");
+        }
+    }
+    let eq = v["equilibrium_height"]
+        .as_f64()
+        .expect("an equilibrium in 0.5-8 cm");
+    assert!((0.005..0.08).contains(&eq));
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 7);
+    assert_eq!(&std::fs::read(&plot).unwrap()[..4], b"\x89PNG");
+}
+
+#[test]
+fn calibrate_kappa_finds_an_optimum_near_the_papers() {
+    let v = json(&[
+        "calibrate-kappa",
+        "--kappa-from",
+        "0.2",
+        "--kappa-to",
+        "1.4",
+        "--kappas",
+        "7",
+        "--heights",
+        "6",
+        "--json",
+    ]);
+    let best = v["best_kappa"].as_f64().unwrap();
+    assert!((0.4..=0.8).contains(&best), "best kappa {best}");
+    assert_eq!(v["curve"].as_array().unwrap().len(), 7);
+}
+
+#[test]
+fn converge_reports_each_n() {
+    let v = json(&["converge", "--ns", "11,51,101", "--json"]);
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 3);
+    assert_eq!(pts[2]["n"], 101);
+    assert!(pts[2]["energy_injection"].as_f64().unwrap() > 0.0);
+}
