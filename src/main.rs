@@ -445,7 +445,7 @@ fn tradeoff(a: TradeoffArgs) -> Result<()> {
     for n in [51, 101, 401] {
         settings.push((Stepper::Implicit, n, None));
     }
-    let rows = studies::tradeoff(&params, a.height, &settings)?;
+    let (rows, refused) = studies::tradeoff(&params, a.height, &settings)?;
     if let Some(path) = &a.out {
         write_csv(path, &rows)?;
     }
@@ -459,6 +459,7 @@ fn tradeoff(a: TradeoffArgs) -> Result<()> {
         "rows": rows,
         "default_speedup": default.map(|r| r.speedup),
         "default_rebound_error": default.map(|r| r.rebound_error),
+        "refused": refused,
     });
     print(a.json, value, || {
         let mut s = String::from(
@@ -476,6 +477,15 @@ fn tradeoff(a: TradeoffArgs) -> Result<()> {
                 r.injection_error,
                 r.speedup,
                 if r.automatic { "  (automatic dt)" } else { "" }
+            );
+        }
+        for r in &refused {
+            s += &format!(
+                "{:9} {:4} {:.2e}  refused: {}\n",
+                r.stepper,
+                r.n,
+                r.dt.unwrap_or(f64::NAN),
+                r.reason
             );
         }
         s

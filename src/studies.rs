@@ -312,14 +312,29 @@ pub struct TradeoffRow {
 /// The reference of the trade: explicit stepper, dt = 1e-8 s, N = 201.
 pub const REFERENCE_DT: f64 = 1e-8;
 
+/// A setting of the trade that the stepper refused, with the reason.
+#[derive(Debug, Clone, Serialize)]
+pub struct RefusedSetting {
+    /// Stepper name.
+    pub stepper: &'static str,
+    /// Number of masses N.
+    pub n: usize,
+    /// Time step asked for [s].
+    pub dt: Option<f64>,
+    /// Why it was refused.
+    pub reason: String,
+}
+
 /// The speed-accuracy trade of one hot impact at `height`: each (stepper, N, dt) setting
 /// (dt `None` = automatic) against the reference. Runs one after another so wall times are
-/// comparable. The first row is the reference itself.
+/// comparable. The first row is the reference itself; settings whose step the stepper refuses
+/// as unstable are listed apart.
 pub fn tradeoff(
     params: &ChainParams,
     height: f64,
     settings: &[(Stepper, usize, Option<f64>)],
-) -> Result<Vec<TradeoffRow>> {
+) -> Result<(Vec<TradeoffRow>, Vec<RefusedSetting>)> {
+    let mut refused = Vec::new();
     let reference = (Stepper::Explicit, 201usize, Some(REFERENCE_DT));
     let mut rows: Vec<TradeoffRow> = Vec::new();
     let mg = params.sphere.mass * params.gravity;
@@ -334,8 +349,24 @@ pub fn tradeoff(
             dt,
             ..Numerics::default()
         };
-        let hot = impact(&p, &num, height, true)?;
-        let cold = impact(&p, &num, height, false)?;
+        let (hot, cold) = match (
+            impact(&p, &num, height, true),
+            impact(&p, &num, height, false),
+        ) {
+            (Ok(h), Ok(c)) => (h, c),
+            (Err(e @ Error::UnstableStep { .. }), _) | (_, Err(e @ Error::UnstableStep { .. }))
+                if !rows.is_empty() =>
+            {
+                refused.push(RefusedSetting {
+                    stepper: stepper.name(),
+                    n,
+                    dt,
+                    reason: e.to_string(),
+                });
+                continue;
+            }
+            (Err(e), _) | (_, Err(e)) => return Err(e),
+        };
         let injection = mg * (hot.rebound_height - cold.rebound_height);
         let (ref_reb, ref_inj, ref_wall) =
             *reference_row.get_or_insert((hot.rebound_height, injection, hot.wall_seconds));
@@ -353,5 +384,5 @@ pub fn tradeoff(
             speedup: ref_wall / hot.wall_seconds,
         });
     }
-    Ok(rows)
+    Ok((rows, refused))
 }

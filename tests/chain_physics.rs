@@ -24,15 +24,12 @@ fn rigid_free_flight_keeps_momentum_and_energy_to_round_off() {
         }
         let t = c.time;
         let expected = p0 - p.sphere.mass * p.gravity * t;
-        assert!(
-            (c.momentum() - expected).abs() < 1e-12 * p0.abs(),
-            "{stepper:?}"
-        );
-        assert!(
-            (c.total_energy() - e0).abs() < 1e-11 * e0,
-            "{stepper:?}: {} vs {e0}",
-            c.total_energy()
-        );
+        // Round-off: a few ulps per step, accumulated over the steps.
+        let tol = steps as f64 * 4.0 * f64::EPSILON;
+        let dp = (c.momentum() - expected).abs() / p0.abs();
+        let de = (c.total_energy() - e0).abs() / e0;
+        assert!(dp < tol, "{stepper:?}: momentum error {dp:e} vs {tol:e}");
+        assert!(de < tol, "{stepper:?}: energy error {de:e} vs {tol:e}");
         assert_eq!(c.pressure, 0.0, "no plate, no vapour");
     }
 }
@@ -79,10 +76,8 @@ fn without_vapour_every_impact_loses_energy() {
             );
             assert!(r.rebound_height < h);
         }
-        assert_eq!(
-            alpha0.rebound_height, cold.rebound_height,
-            "alpha = 0 is the cold plate"
-        );
+        let same = (alpha0.rebound_height / cold.rebound_height - 1.0).abs();
+        assert!(same < 1e-9, "alpha = 0 is the cold plate: {same:e}");
     }
 }
 

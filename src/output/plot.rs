@@ -8,7 +8,9 @@
 use crate::error::{Error, Result};
 use crate::studies::{ConvergePoint, KappaPoint, SweepPoint, TradeoffRow};
 use plotters::coord::Shift;
+use plotters::coord::combinators::LogCoord;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
 use plotters::element::{ComposedElement, DynElement};
 use plotters::prelude::*;
 use plotters::style::full_palette::{PINK, PURPLE};
@@ -212,7 +214,10 @@ pub fn supp_fig5(
             BLACK.stroke_width(2),
         ))?
         .label("Hertz")
-        .legend(|(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], BLACK.stroke_width(2)));
+        .legend(|(x, y)| {
+            let dash = |from, to| PathElement::new([(from, 0), (to, 0)], BLACK.stroke_width(2));
+            EmptyElement::at((x, y)) + dash(-13, -3) + dash(3, 13)
+        });
         for (point, forces, style) in [
             (worst, &worst_forces, Style::points(BEIGE, false)),
             (best, &best_forces, Style::points(PINK, true)),
@@ -295,7 +300,7 @@ pub fn supp_fig6(path: &Path, points: &[ConvergePoint]) -> Result<()> {
         legend(&mut c, SeriesLabelPosition::UpperRight, MAIN)?;
 
         let look = Look {
-            right_area: MAIN.y_area,
+            right_area: 70,
             ..MAIN
         };
         let caption = "Supp. Fig. 6d: gap against N";
@@ -373,17 +378,17 @@ pub fn tradeoff(path: &Path, rows: &[TradeoffRow]) -> Result<()> {
                     text += &format!(", N = {}", r.n);
                 }
                 c.plotting_area()
-                    .draw(&(EmptyElement::at(at(r)) + Text::new(text, (8, 4), font.clone())))?;
+                    .draw(&(EmptyElement::at(at(r)) + Text::new(text, (15, 2), font.clone())))?;
                 if r.automatic {
                     c.plotting_area().draw(
                         &(EmptyElement::at(at(r))
                             + Circle::new((0, 0), 11, color.stroke_width(2))
-                            + Text::new("default", (8, -22), font.clone())),
+                            + Text::new("default", (13, -24), font.clone())),
                     )?;
                 }
             }
         }
-        legend(&mut c, SeriesLabelPosition::UpperRight, MAIN)
+        legend(&mut c, SeriesLabelPosition::LowerLeft, MAIN)
     })
 }
 
@@ -435,7 +440,7 @@ const MAIN: Look = Look {
     label: 17,
     desc: 20,
     x_area: 55,
-    y_area: 90,
+    y_area: 80,
     right_area: 0,
     margin: 15,
 };
@@ -469,22 +474,50 @@ fn chart<'a, 'b, X: AsRangedCoord, Y: AsRangedCoord>(
 }
 
 /// Draws the mesh and the primary axes, with their descriptions (units included).
-fn axes<X, Y>(chart: &mut Chart<'_, '_, X, Y>, x_desc: &str, y_desc: &str, look: Look) -> DrawResult
-where
-    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
-    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
-{
+fn axes<X: Axis, Y: Axis>(
+    chart: &mut Chart<'_, '_, X, Y>,
+    x_desc: &str,
+    y_desc: &str,
+    look: Look,
+) -> DrawResult {
+    let (x, y) = (chart.x_range(), chart.y_range());
     chart
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .x_label_formatter(&|v| X::label(&x, *v))
+        .y_label_formatter(&|v| Y::label(&y, *v))
         .label_style((FONT, look.label))
         .axis_desc_style((FONT, look.desc))
         .light_line_style(BLACK.mix(0.04))
         .draw()?;
     Ok(())
+}
+
+/// The axis kinds used here, and how their ticks are labelled.
+trait Axis: Ranged<ValueType = f64> + ValueFormatter<f64> {
+    /// The label of the tick at `v` on an axis spanning `range`.
+    fn label(range: &Range<f64>, v: f64) -> String;
+}
+
+impl Axis for RangedCoordf64 {
+    fn label(_: &Range<f64>, v: f64) -> String {
+        tick(&v)
+    }
+}
+
+impl Axis for LogCoord<f64> {
+    /// Plotters puts ticks at mantissas 1 to 9; over more than about a decade only 1, 2 and 5
+    /// are labelled, so the labels do not run into each other.
+    fn label(range: &Range<f64>, v: f64) -> String {
+        let mantissa = (v / 10f64.powf(v.log10().floor()) * 1e6).round() / 1e6;
+        let sparse = (range.end / range.start).log10() > 0.7;
+        if sparse && ![1.0, 2.0, 5.0, 10.0].contains(&mantissa) {
+            String::new()
+        } else {
+            tick(&v)
+        }
+    }
 }
 
 /// Draws the series legend at `position`.
@@ -512,7 +545,7 @@ enum Mark {
     Y(f64),
 }
 
-/// Draws a marker line and labels it near its top (vertical) or left end (horizontal), on the
+/// Draws a marker line and labels it near its top (vertical) or right end (horizontal), on the
 /// side that keeps the label inside the plotting area.
 fn mark<X, Y>(
     chart: &mut Chart<'_, '_, X, Y>,
@@ -547,7 +580,7 @@ where
             let fits_right = chart.backend_coord(&ends[1]).0 + 6 + w < right_edge;
             (ends[1], (if fits_right { 6 } else { -w - 6 }, 6))
         }
-        Mark::Y(_) => (ends[0], (6, -h - 6)),
+        Mark::Y(_) => (ends[1], (-w - 6, -h - 6)),
     };
     area.draw(&(EmptyElement::at(anchor) + Text::new(text.to_string(), offset, font)))?;
     Ok(())
@@ -641,13 +674,21 @@ fn linear_range(values: impl IntoIterator<Item = f64>) -> Range<f64> {
 }
 
 /// A log axis range covering the positive finite `values`, padded by 5 % of the span in decades
-/// each side (at least a factor 1.1); 1..10 if there are none.
+/// each side (at least a factor 1.1), and reaching down to a power of ten if it holds none
+/// (plotters labels log axes from their first power of ten); 1..10 if there are no values.
 fn log_range(values: impl IntoIterator<Item = f64>) -> Range<f64> {
     let Some((lo, hi)) = bounds(values.into_iter().filter(|v| v.is_finite() && *v > 0.0)) else {
         return 1.0..10.0;
     };
     let pad = (hi / lo).powf(0.05).max(1.1);
-    lo / pad..hi * pad
+    let (lo, hi) = (lo / pad, hi * pad);
+    let decade = 10f64.powf(lo.log10().floor());
+    if decade * 10.0 > hi {
+        // Just below the power, which plotters' rounding of logarithms could otherwise miss.
+        decade / 1.001..hi
+    } else {
+        lo..hi
+    }
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
