@@ -31,6 +31,13 @@ enum Command {
     Converge(ConvergeArgs),
     /// Speed-accuracy trade of the steppers on one hot 3.5 cm impact.
     Tradeoff(TradeoffArgs),
+    /// One sphere's bounce sequence (Fig. 1d-f, 2a-b): impacts joined by ballistic flights.
+    Bounce(BounceArgs),
+    /// The experiments' analysis of contact intervals (t_in, t_out): heights, restitution,
+    /// energy injection (Supp. Text eqs. 2-3, Fig. 2c, Supp. Fig. 4).
+    Analyze(AnalyzeArgs),
+    /// Find the build-up rate alpha that puts the equilibrium at a measured steady height.
+    CalibrateAlpha(CalibrateAlphaArgs),
 }
 
 /// The chain model's parameters (defaults: the paper's).
@@ -168,6 +175,10 @@ struct SweepArgs {
     /// Draw Fig. 4d to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Draw Supp. Fig. 3c-d (peak force and contact time vs drop height beside Hertz's eqs. 4
+    /// and 5) to this PNG.
+    #[arg(long)]
+    hertz_plot: Option<PathBuf>,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -237,6 +248,136 @@ struct TradeoffArgs {
     json: bool,
 }
 
+/// The paper's bounce experiments (Fig. 1d-f).
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Experiment {
+    /// Fig. 1d: cold plate, from 6 cm, until the sphere comes to rest (at most 300 bounces).
+    Fig1d,
+    /// Fig. 1e: hot plate, from 6 cm, 100 bounces.
+    Fig1e,
+    /// Fig. 1f: hot plate, from 2 mm, 100 bounces (the climb).
+    Fig1f,
+}
+
+#[derive(Args)]
+struct BounceArgs {
+    /// Run one of the paper's experiments: sets --height, --hot/--cold and --bounces.
+    #[arg(long, value_enum, conflicts_with_all = ["height", "hot", "cold", "bounces", "duration"])]
+    experiment: Option<Experiment>,
+    /// Release height of the sphere's bottom above the plate, from rest [m].
+    #[arg(long, default_value_t = 0.06)]
+    height: f64,
+    /// Hot plate (the default).
+    #[arg(long, conflicts_with = "cold")]
+    hot: bool,
+    /// Cold plate.
+    #[arg(long)]
+    cold: bool,
+    /// Stop after this many impacts (default 40 unless --duration is given).
+    #[arg(long, conflicts_with = "duration")]
+    bounces: Option<usize>,
+    /// Stop once the next impact would start after this time since release [s].
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Rebound height below which the sphere has come to rest [m].
+    #[arg(long, default_value_t = leidenfrost::bounce::DEFAULT_REST_HEIGHT)]
+    rest_height: f64,
+    /// Vary l* and alpha randomly from impact to impact (normal, truncated at zero).
+    #[arg(long)]
+    fluctuations: bool,
+    /// Relative standard deviation of l* per impact, with --fluctuations [-].
+    #[arg(long, default_value_t = 0.2)]
+    trap_height_spread: f64,
+    /// Relative standard deviation of alpha per impact, with --fluctuations [-].
+    #[arg(long, default_value_t = 0.2)]
+    alpha_spread: f64,
+    /// Seed of the fluctuations.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Boil off this mass per hot impact [kg]; the flag alone means the paper's 1.5e-7 kg.
+    /// Diameter follows at constant density, kappa as d^2 (constant sound speed).
+    #[arg(long, num_args = 0..=1, default_missing_value = "1.5e-7")]
+    mass_loss: Option<f64>,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    numerics: NumericsArgs,
+    /// Write the bounces as CSV (columns t_in, t_out, ... feed `analyze` directly).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write the trajectory (t, height of the sphere's bottom) as CSV.
+    #[arg(long)]
+    trajectory: Option<PathBuf>,
+    /// Sampling interval of the trajectory [s].
+    #[arg(long, default_value_t = 1e-3)]
+    trajectory_interval: f64,
+    /// Draw rebound height vs bounce number (Fig. 1d-f) to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Draw the sphere's mass against time (Fig. 2d) to this PNG (with --mass-loss).
+    #[arg(long)]
+    mass_plot: Option<PathBuf>,
+    /// Write a 44.1 kHz WAV of the screech synthesised from the gap motion (silence in flight).
+    #[arg(long)]
+    audio: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct AnalyzeArgs {
+    /// Contact intervals to analyse: CSV with columns t_in, t_out [s], sorted, not overlapping.
+    /// Several files (one sequence each, e.g. an ensemble of drops) may follow the flag.
+    #[arg(long, num_args = 1.., required = true)]
+    contacts: Vec<PathBuf>,
+    /// Contact intervals of cold sequences, for the restitution curve eps(H); with them, the
+    /// --contacts files are taken as hot and their energy injection computed (eq. 3).
+    #[arg(long, num_args = 1..)]
+    cold_reference: Vec<PathBuf>,
+    /// Sphere mass M [kg], for energies.
+    #[arg(long, default_value_t = 1.75e-3)]
+    mass: f64,
+    /// Logarithmic bins per decade of drop height for eps(H) and the binned injection.
+    #[arg(long, default_value_t = 8.0)]
+    bins_per_decade: f64,
+    /// Write the trajectory from eq. 2 (t, height) as CSV.
+    #[arg(long)]
+    trajectory: Option<PathBuf>,
+    /// Sampling interval of the trajectory [s].
+    #[arg(long, default_value_t = 1e-3)]
+    trajectory_interval: f64,
+    /// Draw Fig. 2c (loss and injection vs drop height, their intersection) to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct CalibrateAlphaArgs {
+    /// Measured steady bounce height to reproduce [m] (the paper's experiments: 0.035).
+    #[arg(long, default_value_t = 0.035)]
+    steady_height: f64,
+    /// Heights within this distance of the target count as the same answer [m].
+    #[arg(long, default_value_t = 1e-3)]
+    tolerance: f64,
+    /// Smallest alpha searched [Pa/s].
+    #[arg(long, default_value_t = 1e7)]
+    alpha_from: f64,
+    /// Largest alpha searched [Pa/s].
+    #[arg(long, default_value_t = 1e10)]
+    alpha_to: f64,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    numerics: NumericsArgs,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
@@ -245,6 +386,9 @@ fn main() -> ExitCode {
         Command::CalibrateKappa(a) => calibrate(a),
         Command::Converge(a) => converge(a),
         Command::Tradeoff(a) => tradeoff(a),
+        Command::Bounce(a) => bounce(a),
+        Command::Analyze(a) => analyze(a),
+        Command::CalibrateAlpha(a) => calibrate_alpha(a),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -340,6 +484,21 @@ fn sweep(a: SweepArgs) -> Result<()> {
     }
     if let Some(path) = &a.plot {
         write_atomic(path, |tmp| plot::fig4d(tmp, &points, eq))?;
+    }
+    if let Some(path) = &a.hertz_plot {
+        let col = |f: fn(&studies::SweepPoint) -> f64| points.iter().map(f).collect::<Vec<f64>>();
+        write_atomic(path, |tmp| {
+            plot::supp_fig3(
+                tmp,
+                &col(|p| p.drop_height),
+                &col(|p| p.peak_force_cold),
+                &col(|p| p.peak_force_hot),
+                &col(|p| p.contact_time_cold),
+                &col(|p| p.contact_time_hot),
+                &col(|p| p.hertz_peak_force),
+                &col(|p| p.hertz_contact_time),
+            )
+        })?;
     }
     let value = json!({ "points": points, "equilibrium_height": eq, "crossings": crossings });
     print(a.json, value, || {
@@ -489,6 +648,215 @@ fn tradeoff(a: TradeoffArgs) -> Result<()> {
             );
         }
         s
+    });
+    Ok(())
+}
+
+fn bounce(a: BounceArgs) -> Result<()> {
+    use leidenfrost::bounce::{BounceConfig, Fluctuations, Stop, run_sequence};
+    let (height, hot, stop) = match a.experiment {
+        Some(Experiment::Fig1d) => (0.06, false, Stop::Bounces(300)),
+        Some(Experiment::Fig1e) => (0.06, true, Stop::Bounces(100)),
+        Some(Experiment::Fig1f) => (0.002, true, Stop::Bounces(100)),
+        None => (
+            a.height,
+            !a.cold,
+            match (a.bounces, a.duration) {
+                (_, Some(d)) => Stop::Duration(d),
+                (Some(n), None) => Stop::Bounces(n),
+                (None, None) => Stop::Bounces(40),
+            },
+        ),
+    };
+    let mut cfg = BounceConfig::new(height, hot);
+    cfg.params = a.model.params()?;
+    cfg.numerics = a.numerics.numerics();
+    cfg.stop = stop;
+    cfg.rest_height = a.rest_height;
+    cfg.fluctuations = a.fluctuations.then_some(Fluctuations {
+        trap_height_spread: a.trap_height_spread,
+        build_rate_spread: a.alpha_spread,
+        seed: a.seed,
+    });
+    cfg.mass_loss = a.mass_loss;
+    if a.trajectory.is_some() {
+        leidenfrost::error::check_range("trajectory_interval", a.trajectory_interval, 1e-7, 1.0)?;
+        cfg.trajectory_interval = Some(a.trajectory_interval);
+    }
+    if a.audio.is_some() {
+        cfg.gap_interval = Some(1.0 / leidenfrost::output::audio::SAMPLE_RATE as f64);
+    }
+    let seq = run_sequence(&cfg)?;
+    if let Some(path) = &a.out {
+        write_csv(path, &seq.bounces)?;
+    }
+    if let Some(path) = &a.trajectory {
+        write_csv(path, &seq.trajectory)?;
+    }
+    if let Some(path) = &a.plot {
+        let label = format!(
+            "{}, {:.1} cm",
+            if cfg.hot { "hot" } else { "cold" },
+            cfg.drop_height * 100.0
+        );
+        let heights: Vec<f64> = std::iter::once(cfg.drop_height)
+            .chain(seq.bounces.iter().map(|b| b.rebound_height))
+            .collect();
+        write_atomic(path, |tmp| {
+            plot::bounce_heights(tmp, &[(label.as_str(), heights.clone())], "bounce heights")
+        })?;
+    }
+    if let Some(path) = &a.mass_plot {
+        let (t, m): (Vec<f64>, Vec<f64>) = seq.bounces.iter().map(|b| (b.t_in, b.mass)).unzip();
+        write_atomic(path, |tmp| plot::mass_loss(tmp, &t, &m))?;
+    }
+    if let Some(path) = &a.audio {
+        let total = seq.bounces.last().map_or(0.0, |b| b.t_out);
+        write_atomic(path, |tmp| {
+            leidenfrost::output::audio::write_screech(tmp, &seq.gaps, total)
+        })?;
+    }
+    let value = serde_json::to_value(&seq).expect("sequence serialises");
+    print(a.json, value, || {
+        let mut s = String::from("n  t_in_s  drop_m  rebound_m  energy_uJ  contact_ms  mass_g\n");
+        for b in &seq.bounces {
+            s += &format!(
+                "{}  {:.4}  {:.5}  {:.5}  {:+.1}  {:.2}  {:.4}\n",
+                b.index,
+                b.t_in,
+                b.drop_height,
+                b.rebound_height,
+                b.energy_change * 1e6,
+                b.contact_time * 1e3,
+                b.mass * 1e3
+            );
+        }
+        s + &match (seq.came_to_rest, seq.steady_height) {
+            (true, _) => "the sphere came to rest".to_string(),
+            (false, Some(h)) => format!("steady height {h:.4} m (mean of the last ten)"),
+            (false, None) => "fewer than ten bounces: no steady height".to_string(),
+        }
+    });
+    Ok(())
+}
+
+fn analyze(a: AnalyzeArgs) -> Result<()> {
+    use leidenfrost::analysis::experiment as ex;
+    let g = leidenfrost::material::G;
+    leidenfrost::error::check_range("mass", a.mass, 1e-9, 1e3)?;
+    leidenfrost::error::check_range("bins_per_decade", a.bins_per_decade, 0.5, 100.0)?;
+    let sequences: Vec<Vec<ex::Contact>> = a
+        .contacts
+        .iter()
+        .map(|p| ex::read_contacts(p))
+        .collect::<Result<_>>()?;
+    let flights: Vec<Vec<ex::Flight>> = sequences.iter().map(|c| ex::flights(c, g)).collect();
+    let heights: Vec<Vec<f64>> = flights
+        .iter()
+        .map(|f| f.iter().map(|f| f.height).collect())
+        .collect();
+    let n_contacts: usize = sequences.iter().map(Vec::len).sum();
+    if let Some(path) = &a.trajectory {
+        leidenfrost::error::check_range("trajectory_interval", a.trajectory_interval, 1e-7, 1.0)?;
+        if sequences.len() > 1 {
+            return Err(Error::invalid(
+                "trajectory",
+                format!("{} contact files", sequences.len()),
+                "one contact file",
+            ));
+        }
+        let rows: Vec<leidenfrost::bounce::TrajectoryRow> =
+            ex::trajectory(&sequences[0], g, a.trajectory_interval)
+                .into_iter()
+                .map(|(t, height)| leidenfrost::bounce::TrajectoryRow { t, height })
+                .collect();
+        write_csv(path, &rows)?;
+    }
+    let mut value = json!({ "contacts": n_contacts, "flights": flights });
+    let mut summary = format!(
+        "{} contacts in {} file(s); rebound heights [m]: {:.4?}",
+        n_contacts,
+        sequences.len(),
+        heights
+    );
+    if !a.cold_reference.is_empty() {
+        let cold: Vec<Vec<f64>> = a
+            .cold_reference
+            .iter()
+            .map(|p| Ok(ex::flight_heights(&ex::read_contacts(p)?, g)))
+            .collect::<Result<_>>()?;
+        let cold_refs: Vec<&[f64]> = cold.iter().map(Vec::as_slice).collect();
+        let curve = ex::RestitutionCurve::from_sequences(&cold_refs, a.bins_per_decade)?;
+        let points: Vec<ex::InjectionPoint> = heights
+            .iter()
+            .flat_map(|h| ex::energy_injection(h, &curve, a.mass, g))
+            .collect();
+        let binned = ex::binned_injection(&points, a.bins_per_decade);
+        let cross = ex::intersection(&points, &curve, a.mass, g, a.bins_per_decade);
+        if let Some(path) = &a.plot {
+            let (lo, hi) = points
+                .iter()
+                .map(|p| p.drop_height)
+                .chain(curve.heights.iter().copied())
+                .fold((f64::INFINITY, 0.0f64), |(lo, hi), h| {
+                    (lo.min(h), hi.max(h))
+                });
+            let loss: Vec<(f64, f64)> = studies::log_space(lo, hi.max(lo * 1.01), 40)?
+                .into_iter()
+                .map(|h| (h, a.mass * g * h * (1.0 - curve.eps(h).powi(2))))
+                .collect();
+            let inj: Vec<(f64, f64)> = points
+                .iter()
+                .map(|p| (p.drop_height, p.energy_injection))
+                .collect();
+            write_atomic(path, |tmp| plot::fig2c(tmp, &loss, &inj, &binned, cross))?;
+        }
+        summary += &format!(
+            "\nrestitution curve: H [m] {:.4?}\n                   eps   {:.4?}\nbinned injection [(m, uJ)]: {:.3?}\nintersection of injection and loss: {}",
+            curve.heights,
+            curve.eps,
+            binned
+                .iter()
+                .map(|(h, e)| (*h, e * 1e6))
+                .collect::<Vec<_>>(),
+            cross.map_or("none".into(), |h| format!("{h:.4} m"))
+        );
+        value["restitution"] = serde_json::to_value(&curve).expect("serialises");
+        value["injection"] = serde_json::to_value(&points).expect("serialises");
+        value["binned_injection"] = json!(binned);
+        value["intersection_height"] = json!(cross);
+    } else if a.plot.is_some() {
+        return Err(Error::invalid(
+            "plot",
+            "given without --cold-reference",
+            "Fig. 2c needs a cold reference for the loss curve",
+        ));
+    }
+    print(a.json, value, || summary);
+    Ok(())
+}
+
+fn calibrate_alpha(a: CalibrateAlphaArgs) -> Result<()> {
+    let params = a.model.params()?;
+    let cal = studies::calibrate_alpha(
+        &params,
+        &a.numerics.numerics(),
+        a.steady_height,
+        a.tolerance,
+        (a.alpha_from, a.alpha_to),
+    )?;
+    let value = serde_json::to_value(&cal).expect("serialises");
+    print(a.json, value, || {
+        format!(
+            "alpha = {:.4e} Pa/s puts the equilibrium at {:.4} m (target {:.4} m); \
+             alphas from {:.4e} to {:.4e} Pa/s give it within {:.1} mm; the paper uses 1.5e8 Pa/s",
+            cal.best_alpha,
+            cal.equilibrium_height.unwrap_or(f64::NAN),
+            cal.steady_height,
+            cal.alpha_range[0],
+            cal.alpha_range[1],
+            cal.tolerance * 1e3
+        )
     });
     Ok(())
 }

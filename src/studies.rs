@@ -83,6 +83,10 @@ pub struct SweepPoint {
     pub peak_force_hot: f64,
     /// Hot gap cycles [-].
     pub gap_cycles_hot: usize,
+    /// Hertz's peak force, eq. 4 [N].
+    pub hertz_peak_force: f64,
+    /// Hertz's contact time, eq. 5 [s].
+    pub hertz_contact_time: f64,
 }
 
 /// Fig. 4d: cold and hot impacts over `heights`, in parallel.
@@ -111,6 +115,8 @@ pub fn sweep(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Result<Ve
                 peak_force_cold: cold.peak_force,
                 peak_force_hot: hot.peak_force,
                 gap_cycles_hot: hot.gap_cycles,
+                hertz_peak_force: params.sphere.hertz_peak_force(cold.drop_height),
+                hertz_contact_time: params.sphere.hertz_contact_time(cold.drop_height),
             }
         })
         .collect())
@@ -385,4 +391,105 @@ pub fn tradeoff(
         });
     }
     Ok((rows, refused))
+}
+
+/// Result of [`calibrate_alpha`].
+#[derive(Debug, Clone, Serialize)]
+pub struct AlphaCalibration {
+    /// Target steady bounce height [m].
+    pub steady_height: f64,
+    /// Tolerance on the height [m].
+    pub tolerance: f64,
+    /// Build-up rate that puts the crossing of injection and loss at the target [Pa/s].
+    pub best_alpha: f64,
+    /// Range of alpha whose crossing lies within the tolerance of the target [Pa/s].
+    pub alpha_range: [f64; 2],
+    /// Equilibrium height of a check sweep with `best_alpha` [m].
+    pub equilibrium_height: Option<f64>,
+    /// Gap cycles of the hot impact from the target height with `best_alpha`.
+    pub gap_cycles: usize,
+    /// Hot impacts run.
+    pub impacts: usize,
+}
+
+/// Finds the build-up rate alpha [Pa/s] within `bracket` that puts the equilibrium bounce
+/// height at `steady_height` [m]: where the energy injected from that height equals the energy
+/// lost there. Assumes injection grows with alpha; the hot response comes in steps as the number
+/// of gap cycles changes, so the range of alphas that keep the crossing within `tolerance` of the
+/// target is reported too: from where injection first exceeds loss at H - tol to where it stops
+/// falling short of loss at H + tol.
+pub fn calibrate_alpha(
+    params: &ChainParams,
+    num: &Numerics,
+    steady_height: f64,
+    tolerance: f64,
+    bracket: (f64, f64),
+) -> Result<AlphaCalibration> {
+    crate::error::check_range("steady_height", steady_height, 1e-3, 1.0)?;
+    crate::error::check_range("tolerance", tolerance, 1e-6, 0.5 * steady_height)?;
+    let (lo, hi) = bracket;
+    if !(lo > 0.0 && hi > lo && hi <= 1e13) {
+        return Err(Error::invalid(
+            "alpha_from/alpha_to",
+            format!("{lo}..{hi}"),
+            "0 < alpha_from < alpha_to <= 1e13 [Pa/s]",
+        ));
+    }
+    let mut impacts = 0usize;
+    // Surplus of injection over loss at height h, over M g:
+    // (H_hot - H_cold) - (H - H_cold) = H_hot - H, so no cold impact is needed.
+    let mut surplus = |alpha: f64, h: f64| -> Result<f64> {
+        impacts += 1;
+        let p = ChainParams {
+            build_rate: alpha,
+            ..*params
+        };
+        Ok(impact(&p, num, h, true)?.rebound_height - h)
+    };
+    // Bisection in log alpha for the root of surplus(alpha, h).
+    let root = |h: f64, f: &mut dyn FnMut(f64, f64) -> Result<f64>| -> Result<f64> {
+        let (mut a, mut b) = (lo.ln(), hi.ln());
+        let (fa, fb) = (f(lo, h)?, f(hi, h)?);
+        if fa > 0.0 || fb <= 0.0 {
+            return Err(Error::invalid(
+                "alpha_from/alpha_to",
+                format!("{lo:e}..{hi:e}"),
+                &format!(
+                    "a bracket where a hot impact from {h} m loses energy at alpha_from \
+                     (here {fa:+.3e} m) and gains at alpha_to (here {fb:+.3e} m)"
+                ),
+            ));
+        }
+        for _ in 0..40 {
+            let m = 0.5 * (a + b);
+            if f(m.exp(), h)? > 0.0 {
+                b = m;
+            } else {
+                a = m;
+            }
+            if b - a < 1e-4 {
+                break;
+            }
+        }
+        Ok((0.5 * (a + b)).exp())
+    };
+    let best = root(steady_height, &mut surplus)?;
+    let range_lo = root(steady_height - tolerance, &mut surplus)?;
+    let range_hi = root(steady_height + tolerance, &mut surplus)?;
+    let p = ChainParams {
+        build_rate: best,
+        ..*params
+    };
+    let gap_cycles = impact(&p, num, steady_height, true)?.gap_cycles;
+    let heights = log_space(0.5 * steady_height, 2.0 * steady_height, 25)?;
+    let check = sweep(&p, num, &heights)?;
+    Ok(AlphaCalibration {
+        steady_height,
+        tolerance,
+        best_alpha: best,
+        alpha_range: [range_lo.min(range_hi), range_lo.max(range_hi)],
+        equilibrium_height: equilibrium_height(&check),
+        gap_cycles,
+        impacts,
+    })
 }

@@ -1,4 +1,5 @@
-//! Tables and figures.
+//! Tables, figures and sound.
 
+pub mod audio;
 pub mod plot;
 pub mod table;

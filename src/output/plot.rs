@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::studies::{ConvergePoint, KappaPoint, SweepPoint, TradeoffRow};
 use plotters::coord::Shift;
 use plotters::coord::combinators::LogCoord;
-use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::ranged1d::{AsRangedCoord, DefaultFormatting, KeyPointHint, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::element::{ComposedElement, DynElement};
 use plotters::prelude::*;
@@ -28,6 +28,22 @@ const BEIGE: RGBColor = RGBColor(200, 165, 110);
 const FONT: &str = "sans-serif";
 /// Lowest relative error shown in the trade-off figure [-].
 const ERROR_FLOOR: f64 = 1e-6;
+/// Light red of the per-bounce energy injections in Fig. 2c.
+const LIGHT_RED: RGBColor = RGBColor(255, 150, 150);
+/// Colours of the cold-plate sequences in Fig. 1d-f, in turn.
+const COLD_SHADES: [RGBColor; 3] = [BLUE, RGBColor(0, 150, 230), RGBColor(0, 0, 120)];
+/// Colours of the other sequences in Fig. 1d-f, in turn.
+const HOT_SHADES: [RGBColor; 4] = [
+    RED,
+    RGBColor(255, 140, 0),
+    RGBColor(150, 0, 0),
+    RGBColor(230, 90, 40),
+];
+/// Offset of a legend glyph's centre from where plotters places it, the left edge of its 30 px
+/// slot [px]; centred, a glyph with a line stays inside the legend box.
+const GLYPH_CENTER: i32 = 15;
+/// Most ticks plotters labels on an axis by default.
+const DEFAULT_LABELS: usize = 11;
 /// Dynamic range of the Fig. 4c spectrum inset: powers below max * this are drawn at the floor.
 const SPECTRUM_DECADES: f64 = 1e-8;
 
@@ -46,34 +62,12 @@ pub fn fig4c(
     power: &[f64],
     title: &str,
 ) -> Result<()> {
-    let trace = finite(t.iter().zip(gap).map(|(t, h)| (t * 1e3, h * 1e6)));
-    let peak = freqs
-        .iter()
-        .zip(power)
-        .filter(|&(&f, &p)| f >= 200.0 && p > 0.0 && p.is_finite())
-        .max_by(|a, b| a.1.total_cmp(b.1))
-        .map(|(f, _)| f * 1e-3);
-    let top = power
-        .iter()
-        .zip(freqs)
-        .filter(|&(&p, &f)| (0.0..=10e3).contains(&f) && p.is_finite())
-        .map(|(&p, _)| p)
-        .fold(0.0, f64::max);
-    let floor = top * SPECTRUM_DECADES;
-    let spectrum: Vec<(f64, f64)> = finite(
-        freqs
-            .iter()
-            .zip(power)
-            .filter(|&(&f, _)| (0.0..=10e3).contains(&f))
-            .map(|(f, p)| (f * 1e-3, p.max(floor))),
-    )
-    .into_iter()
-    .filter(|&(_, p)| p > 0.0)
-    .collect();
+    let trace = drawable(t.iter().zip(gap).map(|(t, h)| (t * 1e3, h * 1e6)), LIN, LIN);
+    let (spectrum, peak) = spectrum_series(freqs, power);
     render(path, ONE_PANEL, |root| {
         // Headroom above the trace keeps the inset off the data.
         let y = linear_range(trace.iter().map(|p| p.1).chain([0.0]));
-        let y = y.start..y.end + 0.75 * (y.end - y.start);
+        let y = y.start..y.end + (y.end - y.start);
         let mut main = chart(
             root,
             title,
@@ -92,56 +86,41 @@ pub fn fig4c(
         let (w, h) = root.dim_in_pixel();
         let inset = root
             .clone()
-            .shrink((w * 50 / 100, h * 9 / 100), (w * 47 / 100, h * 40 / 100));
+            .shrink((w * 50 / 100, h * 9 / 100), (w * 47 / 100, h * 36 / 100));
         inset.fill(&WHITE)?;
         let (iw, ih) = inset.dim_in_pixel();
         inset.draw(&Rectangle::new(
             [(0, 0), (iw as i32 - 1, ih as i32 - 1)],
             BLACK.stroke_width(1),
         ))?;
-        let power_range = log_range(spectrum.iter().map(|p| p.1));
-        let mut spec = chart(
+        draw_spectrum(
             &inset,
             "power spectrum of h",
-            0.0..10.0,
-            power_range.log_scale(),
+            &spectrum,
+            peak,
+            "power [m² s]",
             INSET,
-        )?;
-        axes(&mut spec, "frequency f [kHz]", "power [m² s]", INSET)?;
-        spec.draw_series(LineSeries::new(spectrum.iter().copied(), BLACK))?;
-        if let Some(f) = peak.filter(|f| *f <= 10.0) {
-            mark(
-                &mut spec,
-                Mark::X(f),
-                &format!("f = {f:.2} kHz"),
-                RED,
-                false,
-                INSET,
-            )?;
-        }
-        Ok(())
+        )
     })
 }
 
 /// Paper Fig. 4d: kinetic energy lost on the cold plate and injected on the hot one against drop
 /// height, with the equilibrium height [m] marked if given.
 pub fn fig4d(path: &Path, points: &[SweepPoint], equilibrium: Option<f64>) -> Result<()> {
-    let lost = finite(
-        points
+    let energies = |energy: fn(&SweepPoint) -> f64| {
+        let cm_uj = points
             .iter()
-            .map(|p| (p.drop_height * 1e2, p.energy_loss * 1e6)),
-    );
-    let injected = finite(
-        points
-            .iter()
-            .map(|p| (p.drop_height * 1e2, p.energy_injection * 1e6)),
-    );
+            .map(|p| (p.drop_height * 1e2, energy(p) * 1e6));
+        drawable(cm_uj, LOG, LIN)
+    };
+    let lost = energies(|p| p.energy_loss);
+    let injected = energies(|p| p.energy_injection);
     let eq_cm = equilibrium.map(|h| h * 1e2);
     render(path, ONE_PANEL, |root| {
         let x = log_range(lost.iter().chain(&injected).map(|p| p.0).chain(eq_cm));
         let y = linear_range(lost.iter().chain(&injected).map(|p| p.1));
         let caption = "Fig. 4d: kinetic energy lost and injected";
-        let mut c = chart(root, caption, x.log_scale(), y, MAIN)?;
+        let mut c = chart(root, caption, log_axis(x), y, MAIN)?;
         axes(&mut c, "drop height H [cm]", "kinetic energy [μJ]", MAIN)?;
         let cold = Style::line(BLUE, false);
         c.draw_series(cold.elements(&lost))?
@@ -175,20 +154,15 @@ pub fn supp_fig5(
     hertz_mean_force: &[f64],
     best_kappa: Option<f64>,
 ) -> Result<()> {
-    let forces = |p: &KappaPoint| {
-        finite(
-            heights
-                .iter()
-                .zip(&p.mean_forces)
-                .map(|(h, f)| (h * 1e2, *f)),
+    let against_height = |forces: &[f64]| {
+        drawable(
+            heights.iter().zip(forces).map(|(h, f)| (h * 1e2, *f)),
+            LOG,
+            LOG,
         )
     };
-    let hertz = finite(
-        heights
-            .iter()
-            .zip(hertz_mean_force)
-            .map(|(h, f)| (h * 1e2, *f)),
-    );
+    let forces = |p: &KappaPoint| against_height(&p.mean_forces);
+    let hertz = against_height(hertz_mean_force);
     let by_residual = |a: &&KappaPoint, b: &&KappaPoint| a.residual.total_cmp(&b.residual);
     let best = points.iter().min_by(by_residual);
     let worst = points
@@ -197,7 +171,7 @@ pub fn supp_fig5(
         .filter(|w| best.is_some_and(|b| !std::ptr::eq(*w, b)));
     let best_forces = best.map(forces).unwrap_or_default();
     let worst_forces = worst.map(forces).unwrap_or_default();
-    let residuals = finite(points.iter().map(|p| (p.kappa, p.residual)));
+    let residuals = drawable(points.iter().map(|p| (p.kappa, p.residual)), LIN, LOG);
     render(path, TWO_PANELS, |root| {
         let (left, right) = root.split_horizontally(TWO_PANELS.0 / 2);
 
@@ -205,7 +179,7 @@ pub fn supp_fig5(
         let x = log_range(all().map(|p| p.0));
         let y = log_range(all().map(|p| p.1));
         let caption = "Supp. Fig. 5b: mean force against Hertz";
-        let mut c = chart(&left, caption, x.log_scale(), y.log_scale(), MAIN)?;
+        let mut c = chart(&left, caption, log_axis(x), log_axis(y), MAIN)?;
         axes(&mut c, "drop height H [cm]", "mean force F_av [N]", MAIN)?;
         c.draw_series(DashedLineSeries::new(
             hertz.iter().copied(),
@@ -214,10 +188,7 @@ pub fn supp_fig5(
             BLACK.stroke_width(2),
         ))?
         .label("Hertz")
-        .legend(|(x, y)| {
-            let dash = |from, to| PathElement::new([(from, 0), (to, 0)], BLACK.stroke_width(2));
-            EmptyElement::at((x, y)) + dash(-13, -3) + dash(3, 13)
-        });
+        .legend(dashed_legend);
         for (point, forces, style) in [
             (worst, &worst_forces, Style::points(BEIGE, false)),
             (best, &best_forces, Style::points(PINK, true)),
@@ -238,7 +209,7 @@ pub fn supp_fig5(
         let x = linear_range(residuals.iter().map(|p| p.0).chain(best_kappa));
         let y = log_range(residuals.iter().map(|p| p.1));
         let caption = "Supp. Fig. 5c: residual against κ";
-        let mut c = chart(&right, caption, x, y.log_scale(), MAIN)?;
+        let mut c = chart(&right, caption, x, log_axis(y), MAIN)?;
         axes(
             &mut c,
             "spring constant κ [N]",
@@ -264,21 +235,24 @@ pub fn supp_fig5(
 /// Right: the hot gap's peak frequency (left axis) and maximum gap (right axis) against N.
 pub fn supp_fig6(path: &Path, points: &[ConvergePoint]) -> Result<()> {
     let n = |p: &ConvergePoint| p.n as f64;
-    let lost = finite(points.iter().map(|p| (n(p), p.energy_loss * 1e6)));
-    let injected = finite(points.iter().map(|p| (n(p), p.energy_injection * 1e6)));
-    let freq = finite(
-        points
-            .iter()
-            .filter_map(|p| Some((n(p), p.gap_frequency? * 1e-3))),
-    );
-    let max_gap = finite(points.iter().map(|p| (n(p), p.max_gap * 1e6)));
+    let against_n = |values: &dyn Fn(&ConvergePoint) -> Option<f64>| {
+        drawable(
+            points.iter().filter_map(|p| Some((n(p), values(p)?))),
+            LOG,
+            LIN,
+        )
+    };
+    let lost = against_n(&|p| Some(p.energy_loss * 1e6));
+    let injected = against_n(&|p| Some(p.energy_injection * 1e6));
+    let freq = against_n(&|p| Some(p.gap_frequency? * 1e-3));
+    let max_gap = against_n(&|p| Some(p.max_gap * 1e6));
     render(path, TWO_PANELS, |root| {
         let (left, right) = root.split_horizontally(TWO_PANELS.0 / 2);
         let x = log_range(points.iter().map(n));
 
         let y = linear_range(lost.iter().chain(&injected).map(|p| p.1));
         let caption = "Supp. Fig. 6c: energy against N";
-        let mut c = chart(&left, caption, x.clone().log_scale(), y, MAIN)?;
+        let mut c = chart(&left, caption, log_axis(x.clone()), y, MAIN)?;
         axes(
             &mut c,
             "number of masses N [-]",
@@ -305,8 +279,8 @@ pub fn supp_fig6(path: &Path, points: &[ConvergePoint]) -> Result<()> {
         };
         let caption = "Supp. Fig. 6d: gap against N";
         let y = linear_range(freq.iter().map(|p| p.1));
-        let mut c = chart(&right, caption, x.clone().log_scale(), y, look)?
-            .set_secondary_coord(x.log_scale(), linear_range(max_gap.iter().map(|p| p.1)));
+        let mut c = chart(&right, caption, log_axis(x.clone()), y, look)?
+            .set_secondary_coord(log_axis(x), linear_range(max_gap.iter().map(|p| p.1)));
         axes(
             &mut c,
             "number of masses N [-]",
@@ -343,12 +317,15 @@ pub fn tradeoff(path: &Path, rows: &[TradeoffRow]) -> Result<()> {
         }
     }
     let several_n = rows.iter().any(|r| r.n != rows[0].n);
-    let shown: Vec<&TradeoffRow> = rows.iter().filter(|r| is_finite(at(r))).collect();
+    let shown: Vec<&TradeoffRow> = rows
+        .iter()
+        .filter(|r| is_drawable(at(r), LOG, LOG))
+        .collect();
     render(path, ONE_PANEL, |root| {
         let x = log_range(shown.iter().map(|r| r.wall_seconds));
         let y = log_range(shown.iter().map(|r| at(r).1).chain([0.01]));
         let caption = "Speed-accuracy trade of the steppers";
-        let mut c = chart(root, caption, x.log_scale(), y.log_scale(), MAIN)?;
+        let mut c = chart(root, caption, log_axis(x), log_axis(y), MAIN)?;
         axes(
             &mut c,
             "wall time of one hot impact [s]",
@@ -389,6 +366,218 @@ pub fn tradeoff(path: &Path, rows: &[TradeoffRow]) -> Result<()> {
             }
         }
         legend(&mut c, SeriesLabelPosition::LowerLeft, MAIN)
+    })
+}
+
+/// Paper Fig. 1d-f: rebound height against bounce number for labelled sequences of heights [m]
+/// (bounce n_b is the index), points joined by thin lines. Labels containing "cold" are drawn in
+/// blues with open circles, the others in reds and oranges with filled ones.
+pub fn bounce_heights(path: &Path, series: &[(&str, Vec<f64>)], title: &str) -> Result<()> {
+    let (mut cold, mut hot) = (0, 0);
+    let drawn: Vec<(&str, Style, Vec<(f64, f64)>)> = series
+        .iter()
+        .map(|(label, heights)| {
+            let style = if label.contains("cold") {
+                cold += 1;
+                Style::thin(COLD_SHADES[(cold - 1) % COLD_SHADES.len()], false)
+            } else {
+                hot += 1;
+                Style::thin(HOT_SHADES[(hot - 1) % HOT_SHADES.len()], true)
+            };
+            let cm = heights.iter().enumerate().map(|(n, h)| (n as f64, h * 1e2));
+            (*label, style, drawable(cm, LIN, LIN))
+        })
+        .collect();
+    let bounces = series.iter().map(|s| s.1.len()).max().unwrap_or(0).max(1);
+    render(path, ONE_PANEL, |root| {
+        let x = -0.5..bounces as f64 - 0.5;
+        let all = || drawn.iter().flat_map(|d| &d.2);
+        // Headroom above the data keeps the legend off it.
+        let y = linear_range(all().map(|p| p.1).chain([0.0]));
+        let y = y.start..y.end + 0.2 * (y.end - y.start);
+        let mut c = chart(root, title, x, y, MAIN)?;
+        // No more labels than bounces, so the ticks fall on whole bounce numbers.
+        let labels = bounces.min(11);
+        axes_counted(
+            &mut c,
+            "bounce number n_b [-]",
+            "rebound height [cm]",
+            MAIN,
+            labels,
+        )?;
+        for (label, style, points) in &drawn {
+            c.draw_series(style.elements(points))?
+                .label(*label)
+                .legend(style.legend());
+        }
+        legend(&mut c, SeriesLabelPosition::UpperRight, MAIN)
+    })
+}
+
+/// Paper Fig. 2a-b (top): height of the sphere's bottom (`height` [m]) against time (`t` [s]),
+/// with the plate at zero.
+pub fn trajectory(path: &Path, t: &[f64], height: &[f64], title: &str) -> Result<()> {
+    let trace = drawable(t.iter().zip(height).map(|(t, h)| (*t, h * 1e2)), LIN, LIN);
+    render(path, ONE_PANEL, |root| {
+        let x = linear_range(trace.iter().map(|p| p.0));
+        let y = linear_range(trace.iter().map(|p| p.1).chain([0.0]));
+        let mut c = chart(root, title, x.clone(), y, MAIN)?;
+        axes(
+            &mut c,
+            "time t [s]",
+            "height of the sphere's bottom [cm]",
+            MAIN,
+        )?;
+        c.draw_series(LineSeries::new(
+            [(x.start, 0.0), (x.end, 0.0)],
+            BLACK.mix(0.4),
+        ))?;
+        c.draw_series(LineSeries::new(trace.iter().copied(), BLUE.stroke_width(2)))?;
+        Ok(())
+    })
+}
+
+/// Paper Fig. 2c: kinetic energy lost on the cold plate (`loss`), injected on the hot one per
+/// bounce (`injection`) and binned by drop height (`injection_binned`), all as (drop height [m],
+/// energy [J]); the intersection height [m] is marked if given.
+pub fn fig2c(
+    path: &Path,
+    loss: &[(f64, f64)],
+    injection: &[(f64, f64)],
+    injection_binned: &[(f64, f64)],
+    intersection: Option<f64>,
+) -> Result<()> {
+    let cm_uj =
+        |points: &[(f64, f64)]| drawable(points.iter().map(|(h, e)| (h * 1e2, e * 1e6)), LOG, LIN);
+    let (lost, injected, binned) = (cm_uj(loss), cm_uj(injection), cm_uj(injection_binned));
+    let star_cm = intersection.map(|h| h * 1e2).filter(|h| *h > 0.0);
+    render(path, ONE_PANEL, |root| {
+        let all = || lost.iter().chain(&injected).chain(&binned);
+        let x = log_range(all().map(|p| p.0).chain(star_cm));
+        let y = linear_range(all().map(|p| p.1).chain([0.0]));
+        let caption = "Fig. 2c: kinetic energy lost and injected";
+        let mut c = chart(root, caption, log_axis(x), y, MAIN)?;
+        axes(&mut c, "drop height H [cm]", "kinetic energy [μJ]", MAIN)?;
+        let dot = LIGHT_RED.filled();
+        c.draw_series(injected.iter().map(|&p| Circle::new(p, 3, dot)))?
+            .label("injected on the hot plate, per bounce")
+            .legend(move |(x, y)| Circle::new((x + GLYPH_CENTER, y), 3, dot));
+        let cold = Style::line(BLUE, false);
+        c.draw_series(cold.elements(&lost))?
+            .label("lost on the cold plate")
+            .legend(cold.legend());
+        let hot = Style::line(RED, true);
+        c.draw_series(hot.elements(&binned))?
+            .label("injected on the hot plate, binned")
+            .legend(hot.legend());
+        if let Some(h) = star_cm {
+            mark(
+                &mut c,
+                Mark::X(h),
+                &format!("H* = {h:.1} cm"),
+                BLACK,
+                true,
+                MAIN,
+            )?;
+        }
+        legend(&mut c, SeriesLabelPosition::UpperLeft, MAIN)
+    })
+}
+
+/// Paper Supp. Fig. 3c-d, at drop heights `heights` [m]. Left: peak force [N] on the cold and
+/// hot plates against Hertz's eq. 4, log-log. Right: contact time [s] against Hertz's eq. 5,
+/// log-log, or with a linear time axis if the times span less than a decade.
+#[allow(clippy::too_many_arguments)]
+pub fn supp_fig3(
+    path: &Path,
+    heights: &[f64],
+    peak_cold: &[f64],
+    peak_hot: &[f64],
+    contact_cold: &[f64],
+    contact_hot: &[f64],
+    hertz_peak: &[f64],
+    hertz_contact: &[f64],
+) -> Result<()> {
+    let against_height = |values: &[f64], scale: f64, log_y: bool| {
+        drawable(
+            heights
+                .iter()
+                .zip(values)
+                .map(|(h, v)| (h * 1e2, v * scale)),
+            LOG,
+            log_y,
+        )
+    };
+    let forces = [peak_cold, peak_hot, hertz_peak].map(|v| against_height(v, 1.0, LOG));
+    let times = [contact_cold, contact_hot, hertz_contact].map(|v| against_height(v, 1e3, LOG));
+    render(path, TWO_PANELS, |root| {
+        let (left, right) = root.split_horizontally(TWO_PANELS.0 / 2);
+        let x = log_range(forces.iter().chain(&times).flatten().map(|p| p.0));
+
+        let y = log_range(forces.iter().flatten().map(|p| p.1));
+        compare_panel(
+            &left,
+            "Supp. Fig. 3c: peak force",
+            (log_axis(x.clone()), log_axis(y)),
+            "peak force F_max [N]",
+            &forces,
+            "Hertz, eq. 4",
+            SeriesLabelPosition::UpperLeft,
+        )?;
+
+        let caption = "Supp. Fig. 3d: contact time";
+        let desc = "contact time t_c [ms]";
+        let position = SeriesLabelPosition::UpperRight;
+        let values = || times.iter().flatten().map(|p| p.1);
+        let spread = bounds(values()).map_or(1.0, |(lo, hi)| hi / lo);
+        if spread >= 10.0 {
+            let y = log_axis(log_range(values()));
+            let ranges = (log_axis(x), y);
+            compare_panel(
+                &right,
+                caption,
+                ranges,
+                desc,
+                &times,
+                "Hertz, eq. 5",
+                position,
+            )
+        } else {
+            let ranges = (log_axis(x), linear_range(values()));
+            compare_panel(
+                &right,
+                caption,
+                ranges,
+                desc,
+                &times,
+                "Hertz, eq. 5",
+                position,
+            )
+        }
+    })
+}
+
+/// Paper Fig. 2d: the sphere's mass (`mass` [kg]) against time (`t` [s]).
+pub fn mass_loss(path: &Path, t: &[f64], mass: &[f64]) -> Result<()> {
+    let points = drawable(t.iter().zip(mass).map(|(t, m)| (*t, m * 1e3)), LIN, LIN);
+    render(path, ONE_PANEL, |root| {
+        let x = linear_range(points.iter().map(|p| p.0));
+        let y = linear_range(points.iter().map(|p| p.1));
+        let caption = "Fig. 2d: mass of the sphere";
+        let mut c = chart(root, caption, x, y, MAIN)?;
+        axes(&mut c, "time t [s]", "mass m [g]", MAIN)?;
+        c.draw_series(Style::line(RED, true).elements(&points))?;
+        Ok(())
+    })
+}
+
+/// A power spectrum (`freqs` [Hz], `power` in `unit`) from 0 to 10 kHz on a log power axis,
+/// marking its highest peak above 0.2 kHz.
+pub fn spectrum(path: &Path, freqs: &[f64], power: &[f64], title: &str, unit: &str) -> Result<()> {
+    let (points, peak) = spectrum_series(freqs, power);
+    let unit = if unit.trim().is_empty() { "a.u." } else { unit };
+    render(path, ONE_PANEL, |root| {
+        draw_spectrum(root, title, &points, peak, &format!("power [{unit}]"), MAIN)
     })
 }
 
@@ -480,9 +669,21 @@ fn axes<X: Axis, Y: Axis>(
     y_desc: &str,
     look: Look,
 ) -> DrawResult {
+    axes_counted(chart, x_desc, y_desc, look, DEFAULT_LABELS)
+}
+
+/// As [`axes`], with at most `x_labels` ticks labelled on the x axis.
+fn axes_counted<X: Axis, Y: Axis>(
+    chart: &mut Chart<'_, '_, X, Y>,
+    x_desc: &str,
+    y_desc: &str,
+    look: Look,
+    x_labels: usize,
+) -> DrawResult {
     let (x, y) = (chart.x_range(), chart.y_range());
     chart
         .configure_mesh()
+        .x_labels(x_labels)
         .x_desc(x_desc)
         .y_desc(y_desc)
         .x_label_formatter(&|v| X::label(&x, *v))
@@ -506,7 +707,7 @@ impl Axis for RangedCoordf64 {
     }
 }
 
-impl Axis for LogCoord<f64> {
+impl Axis for LogScale {
     /// Plotters puts ticks at mantissas 1 to 9; over more than about a decade only 1, 2 and 5
     /// are labelled, so the labels do not run into each other.
     fn label(range: &Range<f64>, v: f64) -> String {
@@ -518,6 +719,175 @@ impl Axis for LogCoord<f64> {
             tick(&v)
         }
     }
+}
+
+/// A log axis ticked over its whole range. Plotters' own puts ticks only from the first power
+/// of ten in the range up, leaving the part below it (or a range holding none) unlabelled.
+struct LogScale(LogCoord<f64>);
+
+/// A log axis over `range` (positive).
+fn log_axis(range: Range<f64>) -> LogScale {
+    LogScale(range.log_scale().into())
+}
+
+impl Ranged for LogScale {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.0.map(value, limit)
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        log_ticks(self.0.range(), hint.max_num_points())
+    }
+
+    fn range(&self) -> Range<f64> {
+        self.0.range()
+    }
+}
+
+/// At most `max` tick values on a log axis spanning `range`: the densest of mantissas 1 to 9,
+/// then 1, 2 and 5, then powers of ten (every 1, 2, 5, 10, ... decades) that fits; linear ticks
+/// if the range holds fewer than two mantissas 1 to 9.
+fn log_ticks(range: Range<f64>, max: usize) -> Vec<f64> {
+    let (lo, hi) = (range.start.min(range.end), range.start.max(range.end));
+    if max == 0 || !(lo > 0.0 && hi.is_finite()) {
+        return Vec::new();
+    }
+    // Tolerance for the rounding of logarithms at the ends.
+    let (lo_in, hi_in) = (lo * (1.0 - 1e-9), hi * (1.0 + 1e-9));
+    let (first, last) = (lo.log10().floor() as i32, hi.log10().floor() as i32);
+    let ticks = |mantissas: &[f64], every: i32| -> Vec<f64> {
+        (first..=last)
+            .filter(|k| k.rem_euclid(every) == 0)
+            .flat_map(|k| mantissas.iter().map(move |m| m * 10f64.powi(k)))
+            .filter(|v| (lo_in..=hi_in).contains(v))
+            .collect()
+    };
+    let all: Vec<f64> = (1..=9).map(f64::from).collect();
+    let dense = ticks(&all, 1);
+    if dense.len() < 2 {
+        return RangedCoordf64::from(lo..hi).key_points(max);
+    }
+    if dense.len() <= max {
+        return dense;
+    }
+    let sparse = ticks(&[1.0, 2.0, 5.0], 1);
+    if sparse.len() <= max {
+        return sparse;
+    }
+    let mut every = 1;
+    for step in [2, 5].iter().cycle() {
+        let powers = ticks(&[1.0], every);
+        if powers.len() <= max {
+            return powers;
+        }
+        every = every.saturating_mul(*step);
+    }
+    unreachable!("the cycle ends once a decade step exceeds the span")
+}
+
+/// The part of a power spectrum (`freqs` [Hz], `power`) drawn from 0 to 10 kHz, as (f [kHz],
+/// power) with powers below the dynamic range raised to its floor, and the frequency [kHz] of
+/// the highest peak above 0.2 kHz.
+fn spectrum_series(freqs: &[f64], power: &[f64]) -> (Vec<(f64, f64)>, Option<f64>) {
+    let peak = freqs
+        .iter()
+        .zip(power)
+        .filter(|&(&f, &p)| f >= 200.0 && p > 0.0 && p.is_finite())
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(f, _)| f * 1e-3);
+    let top = power
+        .iter()
+        .zip(freqs)
+        .filter(|&(&p, &f)| (0.0..=10e3).contains(&f) && p.is_finite())
+        .map(|(&p, _)| p)
+        .fold(0.0, f64::max);
+    let floor = top * SPECTRUM_DECADES;
+    let points = drawable(
+        freqs
+            .iter()
+            .zip(power)
+            .filter(|&(&f, _)| (0.0..=10e3).contains(&f))
+            .map(|(f, p)| (f * 1e-3, p.max(floor))),
+        LIN,
+        LOG,
+    );
+    (points, peak)
+}
+
+/// Draws a spectrum from [`spectrum_series`] on `area`, its peak [kHz] marked if within 10 kHz.
+fn draw_spectrum(
+    area: &Area<'_>,
+    caption: &str,
+    spectrum: &[(f64, f64)],
+    peak: Option<f64>,
+    y_desc: &str,
+    look: Look,
+) -> DrawResult {
+    let power_range = log_range(spectrum.iter().map(|p| p.1));
+    let mut spec = chart(area, caption, 0.0..10.0, log_axis(power_range), look)?;
+    axes(&mut spec, "frequency f [kHz]", y_desc, look)?;
+    spec.draw_series(LineSeries::new(spectrum.iter().copied(), BLACK))?;
+    if let Some(f) = peak.filter(|f| *f <= 10.0) {
+        mark(
+            &mut spec,
+            Mark::X(f),
+            &format!("f = {f:.2} kHz"),
+            RED,
+            false,
+            look,
+        )?;
+    }
+    Ok(())
+}
+
+/// One panel of Supp. Fig. 3: `series` are the cold points, the hot points and Hertz's curve,
+/// drawn blue, red and black dashed, on the drop-height and value `ranges`.
+fn compare_panel<X, Y>(
+    area: &Area<'_>,
+    caption: &str,
+    ranges: (X, Y),
+    y_desc: &str,
+    series: &[Vec<(f64, f64)>; 3],
+    hertz_label: &str,
+    position: SeriesLabelPosition,
+) -> DrawResult
+where
+    X: AsRangedCoord<Value = f64>,
+    Y: AsRangedCoord<Value = f64>,
+    X::CoordDescType: Axis,
+    Y::CoordDescType: Axis,
+{
+    let [cold, hot, hertz] = series;
+    let mut c = chart(area, caption, ranges.0, ranges.1, MAIN)?;
+    axes(&mut c, "drop height H [cm]", y_desc, MAIN)?;
+    c.draw_series(DashedLineSeries::new(
+        hertz.iter().copied(),
+        10,
+        6,
+        BLACK.stroke_width(2),
+    ))?
+    .label(hertz_label)
+    .legend(dashed_legend);
+    for (data, style, label) in [
+        (cold, Style::points(BLUE, false), "cold plate"),
+        (hot, Style::points(RED, true), "hot plate"),
+    ] {
+        c.draw_series(style.elements(data))?
+            .label(label)
+            .legend(style.legend());
+    }
+    legend(&mut c, position, MAIN)
+}
+
+/// The legend glyph of a black dashed line.
+fn dashed_legend<DB: DrawingBackend>(
+    (x, y): (i32, i32),
+) -> ComposedElement<(i32, i32), DB, PathElement<(i32, i32)>, PathElement<(i32, i32)>> {
+    let dash = |from, to| PathElement::new([(from, 0), (to, 0)], BLACK.stroke_width(2));
+    EmptyElement::at((x + GLYPH_CENTER, y)) + dash(-13, -3) + dash(3, 13)
 }
 
 /// Draws the series legend at `position`.
@@ -595,6 +965,8 @@ struct Style {
     color: RGBColor,
     filled: bool,
     line: bool,
+    /// Width of the joining line [px].
+    width: u32,
 }
 
 impl Style {
@@ -604,6 +976,15 @@ impl Style {
             color,
             filled,
             line: true,
+            width: 2,
+        }
+    }
+
+    /// Circles joined by a thin line.
+    fn thin(color: RGBColor, filled: bool) -> Self {
+        Style {
+            width: 1,
+            ..Style::line(color, filled)
         }
     }
 
@@ -613,6 +994,7 @@ impl Style {
             color,
             filled,
             line: false,
+            width: 2,
         }
     }
 
@@ -629,9 +1011,9 @@ impl Style {
         &self,
         points: &[(f64, f64)],
     ) -> Vec<DynElement<'static, DB, (f64, f64)>> {
-        let line = self
-            .line
-            .then(|| PathElement::new(points.to_vec(), self.color.stroke_width(2)).into_dyn());
+        let line = self.line.then(|| {
+            PathElement::new(points.to_vec(), self.color.stroke_width(self.width)).into_dyn()
+        });
         let marker = self.marker();
         line.into_iter()
             .chain(points.iter().map(|&p| Circle::new(p, 5, marker).into_dyn()))
@@ -640,23 +1022,34 @@ impl Style {
 
     /// The legend entry's glyph.
     fn legend<DB: DrawingBackend>(&self) -> impl Fn((i32, i32)) -> Glyph<DB> + use<DB> {
-        let (color, line, marker) = (self.color, self.line, self.marker());
+        let (color, line, marker, width) = (self.color, self.line, self.marker(), self.width);
         move |(x, y)| {
             let reach = if line { 12 } else { 0 };
-            EmptyElement::at((x, y))
-                + PathElement::new([(-reach, 0), (reach, 0)], color.stroke_width(2))
+            EmptyElement::at((x + GLYPH_CENTER, y))
+                + PathElement::new([(-reach, 0), (reach, 0)], color.stroke_width(width))
                 + Circle::new((0, 0), 5, marker)
         }
     }
 }
 
-/// The finite points among `points`.
-fn finite(points: impl IntoIterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
-    points.into_iter().filter(|&p| is_finite(p)).collect()
+/// Axis scales, for [`drawable`].
+const LIN: bool = false;
+const LOG: bool = true;
+
+/// The points that can be drawn on axes of these scales: finite, and positive on a log axis.
+fn drawable(
+    points: impl IntoIterator<Item = (f64, f64)>,
+    log_x: bool,
+    log_y: bool,
+) -> Vec<(f64, f64)> {
+    points
+        .into_iter()
+        .filter(|&p| is_drawable(p, log_x, log_y))
+        .collect()
 }
 
-fn is_finite((x, y): (f64, f64)) -> bool {
-    x.is_finite() && y.is_finite()
+fn is_drawable((x, y): (f64, f64), log_x: bool, log_y: bool) -> bool {
+    x.is_finite() && y.is_finite() && (!log_x || x > 0.0) && (!log_y || y > 0.0)
 }
 
 /// A linear axis range covering the finite `values`, padded by 5 % of the span each side;
@@ -674,21 +1067,13 @@ fn linear_range(values: impl IntoIterator<Item = f64>) -> Range<f64> {
 }
 
 /// A log axis range covering the positive finite `values`, padded by 5 % of the span in decades
-/// each side (at least a factor 1.1), and reaching down to a power of ten if it holds none
-/// (plotters labels log axes from their first power of ten); 1..10 if there are no values.
+/// each side (at least a factor 1.1); 1..10 if there are no values.
 fn log_range(values: impl IntoIterator<Item = f64>) -> Range<f64> {
     let Some((lo, hi)) = bounds(values.into_iter().filter(|v| v.is_finite() && *v > 0.0)) else {
         return 1.0..10.0;
     };
     let pad = (hi / lo).powf(0.05).max(1.1);
-    let (lo, hi) = (lo / pad, hi * pad);
-    let decade = 10f64.powf(lo.log10().floor());
-    if decade * 10.0 > hi {
-        // Just below the power, which plotters' rounding of logarithms could otherwise miss.
-        decade / 1.001..hi
-    } else {
-        lo..hi
-    }
+    lo / pad..hi * pad
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
@@ -749,7 +1134,7 @@ mod tests {
     /// Checks `path` is a PNG, then removes it.
     fn assert_png(path: &Path) {
         let bytes = std::fs::read(path).expect("figure written");
-        std::fs::remove_file(path).expect("figure removed");
+        std::fs::copy(path, std::path::Path::new("/tmp/lf-view").join(path.file_name().unwrap())).unwrap(); std::fs::remove_file(path).expect("figure removed");
         assert!(bytes.starts_with(&[0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n']));
     }
 
@@ -762,6 +1147,24 @@ mod tests {
         assert_eq!(num(12.345), "12.3");
         assert_eq!(num(0.05), "0.05");
         assert_eq!(num(250.0), "250");
+    }
+
+    #[test]
+    fn log_ticks_cover_the_range() {
+        let round =
+            |v: Vec<f64>| -> Vec<f64> { v.iter().map(|x| (x * 1e6).round() / 1e6).collect() };
+        // Below the first power of ten too.
+        assert_eq!(
+            round(log_ticks(0.18..11.0, 11)),
+            [0.2, 0.5, 1.0, 2.0, 5.0, 10.0]
+        );
+        // Within one decade, holding no power of ten.
+        assert_eq!(round(log_ticks(4.5..8.5, 11)), [5.0, 6.0, 7.0, 8.0]);
+        // Many decades: every other power.
+        assert_eq!(log_ticks(1e-20..1e-1, 11).len(), 10);
+        // No mantissa inside: linear ticks.
+        assert!(log_ticks(1.2..1.5, 11).len() >= 2);
+        assert!(log_ticks(1.0..10.0, 0).is_empty());
     }
 
     #[test]
@@ -796,6 +1199,8 @@ mod tests {
                 peak_force_cold: 1.0,
                 peak_force_hot: 1.0,
                 gap_cycles_hot: 5,
+                hertz_peak_force: 1.0,
+                hertz_contact_time: 1e-2,
             })
             .collect();
         let path = temp_png("fig4d");
@@ -865,5 +1270,196 @@ mod tests {
         let path = temp_png("tradeoff");
         tradeoff(&path, &rows).unwrap();
         assert_png(&path);
+    }
+
+    #[test]
+    fn bounce_heights_writes_png() {
+        let cold: Vec<f64> = (0..12).map(|n| 0.06 * 0.7_f64.powi(n)).collect();
+        let hot: Vec<f64> = (0..12).map(|n| 0.03 + 0.03 * 0.6_f64.powi(n)).collect();
+        let low: Vec<f64> = (0..12).map(|n| 0.03 - 0.028 * 0.6_f64.powi(n)).collect();
+        let series = [("cold, 6 cm", cold), ("hot, 6 cm", hot), ("hot, 2 mm", low)];
+        let path = temp_png("bounce-heights");
+        bounce_heights(&path, &series, "Fig. 1d-f: test").unwrap();
+        assert_png(&path);
+    }
+
+    #[test]
+    fn trajectory_writes_png() {
+        let t: Vec<f64> = (0..2000).map(|i| i as f64 * 1e-3).collect();
+        let height: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                let phase = t % 0.2 - 0.1;
+                0.05 - 0.5 * 9.81 * phase * phase
+            })
+            .collect();
+        let path = temp_png("trajectory");
+        trajectory(&path, &t, &height, "Fig. 2a: test").unwrap();
+        assert_png(&path);
+    }
+
+    #[test]
+    fn fig2c_writes_png() {
+        let heights = [0.002_f64, 0.005, 0.01, 0.02, 0.05, 0.1];
+        let loss: Vec<(f64, f64)> = heights.iter().map(|&h| (h, 1e-4 * h)).collect();
+        let injection: Vec<(f64, f64)> = (0..60)
+            .map(|i| {
+                let h = 0.002 * 1.07_f64.powi(i);
+                (h, 3e-6 * (1.0 + 0.3 * (i as f64).sin()))
+            })
+            .collect();
+        let binned: Vec<(f64, f64)> = heights.iter().map(|&h| (h, 3e-6)).collect();
+        let path = temp_png("fig2c");
+        fig2c(&path, &loss, &injection, &binned, Some(0.03)).unwrap();
+        assert_png(&path);
+    }
+
+    #[test]
+    fn supp_fig3_writes_png() {
+        let heights = [0.005_f64, 0.01, 0.02, 0.05, 0.1];
+        let hertz_peak: Vec<f64> = heights.iter().map(|h| 5.0 * h.powf(0.6)).collect();
+        let hertz_contact: Vec<f64> = heights.iter().map(|h| 5e-3 * h.powf(-0.1)).collect();
+        let scaled = |v: &[f64], k: f64| v.iter().map(|x| x * k).collect::<Vec<f64>>();
+        let path = temp_png("supp-fig3");
+        supp_fig3(
+            &path,
+            &heights,
+            &scaled(&hertz_peak, 0.9),
+            &scaled(&hertz_peak, 0.85),
+            &scaled(&hertz_contact, 1.1),
+            &scaled(&hertz_contact, 1.15),
+            &hertz_peak,
+            &hertz_contact,
+        )
+        .unwrap();
+        assert_png(&path);
+    }
+
+    #[test]
+    fn mass_loss_writes_png() {
+        let t: Vec<f64> = (0..20).map(|i| i as f64 * 30.0).collect();
+        let mass: Vec<f64> = t.iter().map(|t| 0.5e-3 * (1.0 - 2e-4 * t)).collect();
+        let path = temp_png("mass-loss");
+        mass_loss(&path, &t, &mass).unwrap();
+        assert_png(&path);
+    }
+
+    #[test]
+    fn spectrum_writes_png() {
+        let freqs: Vec<f64> = (0..400).map(|i| i as f64 * 50.0).collect();
+        let power: Vec<f64> = freqs
+            .iter()
+            .map(|&f| 1e-12 / (1.0 + ((f - 3200.0) / 150.0).powi(2)) + 1e-18)
+            .collect();
+        let path = temp_png("spectrum");
+        spectrum(&path, &freqs, &power, "Spectrum: test", "m² s").unwrap();
+        assert_png(&path);
+    }
+
+    #[test]
+    fn zz_view_tmp() {
+        let d = std::path::PathBuf::from("/tmp/lf-view");
+        let cold: Vec<f64> = (0..25).map(|n| 0.06 * 0.75_f64.powi(n)).collect();
+        let hot: Vec<f64> = (0..25).map(|n| 0.025 + 0.035 * 0.7_f64.powi(n)).collect();
+        let low: Vec<f64> = (0..25).map(|n| 0.025 - 0.023 * 0.7_f64.powi(n)).collect();
+        let series = [("cold, 6 cm", cold), ("hot, 6 cm", hot), ("hot, 2 mm", low)];
+        bounce_heights(&d.join("bh.png"), &series, "Fig. 1d-f: rebound heights").unwrap();
+        bounce_heights(
+            &d.join("bh3.png"),
+            &[("hot, 6 cm", vec![0.06, 0.05, 0.045])],
+            "three",
+        )
+        .unwrap();
+        let t: Vec<f64> = (0..200000).map(|i| i as f64 * 1e-5).collect();
+        let height: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                let p = t % 0.2 - 0.1;
+                (0.05 - 0.5 * 9.81 * p * p).max(0.0)
+            })
+            .collect();
+        trajectory(
+            &d.join("traj.png"),
+            &t,
+            &height,
+            "Fig. 2a: trajectory on the hot plate",
+        )
+        .unwrap();
+        let heights = [0.002_f64, 0.005, 0.01, 0.02, 0.05, 0.1];
+        let loss: Vec<(f64, f64)> = heights.iter().map(|&h| (h, 1e-4 * h)).collect();
+        let injection: Vec<(f64, f64)> = (0..60)
+            .map(|i| {
+                let h = 0.002 * 1.07_f64.powi(i);
+                (h, 3e-6 * (1.0 + 0.3 * (i as f64 * 1.7).sin()))
+            })
+            .collect();
+        let binned: Vec<(f64, f64)> = heights
+            .iter()
+            .map(|&h| (h, 3e-6 * (1.0 - 0.5 * h)))
+            .collect();
+        fig2c(&d.join("fig2c.png"), &loss, &injection, &binned, Some(0.03)).unwrap();
+        let hh = [0.002_f64, 0.005, 0.01, 0.02, 0.05, 0.1];
+        let hp: Vec<f64> = hh.iter().map(|h| 5.0 * h.powf(0.6)).collect();
+        let hc: Vec<f64> = hh.iter().map(|h| 5e-3 * h.powf(-0.1)).collect();
+        let sc = |v: &[f64], k: f64| v.iter().map(|x| x * k).collect::<Vec<f64>>();
+        supp_fig3(
+            &d.join("sf3.png"),
+            &hh,
+            &sc(&hp, 0.9),
+            &sc(&hp, 0.85),
+            &sc(&hc, 1.1),
+            &sc(&hc, 1.15),
+            &hp,
+            &hc,
+        )
+        .unwrap();
+        let hc2: Vec<f64> = hh.iter().map(|h| 5e-5 * h.powf(-0.8)).collect();
+        supp_fig3(
+            &d.join("sf3log.png"),
+            &hh,
+            &sc(&hp, 0.9),
+            &sc(&hp, 0.85),
+            &sc(&hc2, 1.1),
+            &sc(&hc2, 1.15),
+            &hp,
+            &hc2,
+        )
+        .unwrap();
+        let t: Vec<f64> = (0..20).map(|i| i as f64 * 30.0).collect();
+        let mass: Vec<f64> = t.iter().map(|t| 0.5e-3 * (1.0 - 2e-4 * t)).collect();
+        mass_loss(&d.join("mass.png"), &t, &mass).unwrap();
+        let freqs: Vec<f64> = (0..400).map(|i| i as f64 * 50.0).collect();
+        let power: Vec<f64> = freqs
+            .iter()
+            .map(|&f| {
+                1e-12 / (1.0 + ((f - 3200.0) / 150.0).powi(2)) + 1e-18 + 1e-14 / (1.0 + f / 100.0)
+            })
+            .collect();
+        spectrum(
+            &d.join("spec.png"),
+            &freqs,
+            &power,
+            "Power spectrum of the gap",
+            "m² s",
+        )
+        .unwrap();
+        // typical hot impact for fig4c
+        let t: Vec<f64> = (0..7000).map(|i| i as f64 * 1e-6).collect();
+        let gap: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                let env = (std::f64::consts::PI * t / 7e-3).sin();
+                40e-6 * env * (1.0 + (2.0 * std::f64::consts::PI * 2500.0 * t).sin()) - 3e-6
+            })
+            .collect();
+        fig4c(
+            &d.join("fig4c.png"),
+            &t,
+            &gap,
+            &freqs,
+            &power,
+            "Fig. 4c: gap under a hot impact",
+        )
+        .unwrap();
     }
 }

@@ -1,0 +1,371 @@
+//! One sphere's bounce sequence: impacts of the chain model stitched by ballistic flights
+//! (Supplementary Video 5, parts 2-4). The chain's internal vibration is forgotten in flight,
+//! as in the paper: each impact starts from an unstrained chain at the previous rebound height.
+
+use crate::chain::{ChainParams, ImpactConfig, run_impact};
+use crate::error::{Error, Result, check_range};
+use crate::material::impact_speed;
+use crate::studies::Numerics;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::Serialize;
+
+/// When a sequence stops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stop {
+    /// After this many impacts.
+    Bounces(usize),
+    /// Once the next impact would start after this time [s] since release.
+    Duration(f64),
+}
+
+/// Per-impact random variation of the vapour law (the paper: l* changes from impact to impact).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Fluctuations {
+    /// Relative standard deviation of l* per impact [-].
+    pub trap_height_spread: f64,
+    /// Relative standard deviation of alpha per impact [-].
+    pub build_rate_spread: f64,
+    /// Seed of the generator: the same seed gives the same sequence.
+    pub seed: u64,
+}
+
+/// How to run a bounce sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BounceConfig {
+    /// Chain parameters of the fresh sphere.
+    pub params: ChainParams,
+    /// Numerics of each impact.
+    pub numerics: Numerics,
+    /// Height of the sphere's bottom above the plate at release, from rest [m].
+    pub drop_height: f64,
+    /// Hot plate?
+    pub hot: bool,
+    /// When to stop.
+    pub stop: Stop,
+    /// Rebound height below which the sphere is taken to have come to rest [m].
+    pub rest_height: f64,
+    /// Optional per-impact fluctuations of l* and alpha.
+    pub fluctuations: Option<Fluctuations>,
+    /// Mass boiled off by each hot impact [kg] (the paper: 1.5e-7 kg), `None` for none.
+    pub mass_loss: Option<f64>,
+    /// Sampling interval of the centre-of-mass trajectory [s]; `None` records none.
+    pub trajectory_interval: Option<f64>,
+    /// Record each impact's gap at this sampling interval [s] (for sound); `None` for none.
+    pub gap_interval: Option<f64>,
+}
+
+impl BounceConfig {
+    /// The paper's sphere dropped from `drop_height` [m], 40 bounces, default numerics.
+    pub fn new(drop_height: f64, hot: bool) -> Self {
+        BounceConfig {
+            params: ChainParams::default(),
+            numerics: Numerics::default(),
+            drop_height,
+            hot,
+            stop: Stop::Bounces(40),
+            rest_height: DEFAULT_REST_HEIGHT,
+            fluctuations: None,
+            mass_loss: None,
+            trajectory_interval: None,
+            gap_interval: None,
+        }
+    }
+}
+
+/// Default rebound height below which a sphere is at rest [m] (0.1 mm).
+pub const DEFAULT_REST_HEIGHT: f64 = 1e-4;
+
+/// One impact of a sequence (SI units).
+#[derive(Debug, Clone, Serialize)]
+pub struct Bounce {
+    /// Impact number, from 0.
+    pub index: usize,
+    /// Contact start since release [s].
+    pub t_in: f64,
+    /// Contact end [s].
+    pub t_out: f64,
+    /// Drop height of this impact [m].
+    pub drop_height: f64,
+    /// Impact speed [m/s].
+    pub impact_speed: f64,
+    /// Release speed, sqrt(2 g rebound) [m/s].
+    pub release_speed: f64,
+    /// Rebound height [m].
+    pub rebound_height: f64,
+    /// Energy gained (+) or lost (-) in the impact, M g (rebound - drop) [J].
+    pub energy_change: f64,
+    /// Contact time [s].
+    pub contact_time: f64,
+    /// Sphere mass during the impact [kg].
+    pub mass: f64,
+    /// Sphere diameter during the impact [m].
+    pub diameter: f64,
+    /// Trap height l* used [m].
+    pub trap_height: f64,
+    /// Build-up rate alpha used [Pa/s].
+    pub build_rate: f64,
+    /// Gap cycles of the impact [-].
+    pub gap_cycles: usize,
+    /// Gap frequency of the impact [Hz].
+    pub gap_frequency: Option<f64>,
+}
+
+/// One sample of the centre-of-mass trajectory.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TrajectoryRow {
+    /// Time since release [s].
+    pub t: f64,
+    /// Height of the sphere's bottom above the plate, i.e. centre height minus d/2; negative
+    /// while the sphere is compressed in contact [m].
+    pub height: f64,
+}
+
+/// A whole sequence.
+#[derive(Debug, Clone, Serialize)]
+pub struct Sequence {
+    /// The impacts.
+    pub bounces: Vec<Bounce>,
+    /// Mean of the last ten rebound heights [m]; `None` if the sphere came to rest or made
+    /// fewer than ten bounces.
+    pub steady_height: Option<f64>,
+    /// Whether the sphere came to rest.
+    pub came_to_rest: bool,
+    /// Mean and standard deviation of the energy change over the last half of the bounces [J].
+    pub energy_change_mean: f64,
+    /// Standard deviation of the energy change over the last half of the bounces [J].
+    pub energy_change_std: f64,
+    /// Wall-clock time [s].
+    pub wall_seconds: f64,
+    /// Trajectory samples (empty unless asked for).
+    #[serde(skip)]
+    pub trajectory: Vec<TrajectoryRow>,
+    /// Per impact: (t_in, gap samples) at `gap_interval` (empty unless asked for).
+    #[serde(skip)]
+    pub gaps: Vec<(f64, Vec<f64>)>,
+}
+
+fn truncated_normal(rng: &mut ChaCha8Rng, mean: f64, rel_sd: f64) -> f64 {
+    if rel_sd <= 0.0 {
+        return mean;
+    }
+    let dist = Normal::new(mean, rel_sd * mean).expect("finite spread");
+    // Redraw the (rare) non-positive values: l* and alpha are positive.
+    (0..64)
+        .map(|_| dist.sample(rng))
+        .find(|x| *x > 0.0)
+        .unwrap_or(mean)
+}
+
+/// Runs a bounce sequence.
+pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
+    let start = std::time::Instant::now();
+    cfg.params.validate()?;
+    check_range("height", cfg.drop_height, 1e-7, 100.0)?;
+    check_range("rest_height", cfg.rest_height, 0.0, 1.0)?;
+    match cfg.stop {
+        Stop::Bounces(n) => check_range("bounces", n as f64, 1.0, 1e7)?,
+        Stop::Duration(d) => check_range("duration", d, 1e-3, 1e5)?,
+    }
+    if let Some(f) = &cfg.fluctuations {
+        check_range("trap_height_spread", f.trap_height_spread, 0.0, 2.0)?;
+        check_range("build_rate_spread", f.build_rate_spread, 0.0, 2.0)?;
+    }
+    if let Some(dm) = cfg.mass_loss {
+        check_range("mass_loss", dm, 0.0, 0.1 * cfg.params.sphere.mass)?;
+    }
+    let g = cfg.params.gravity;
+    let base = cfg.params;
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.fluctuations.map_or(0, |f| f.seed));
+    let mut mass = base.sphere.mass;
+    let mut height = cfg.drop_height;
+    let mut t_release = 0.0; // time the sphere left the plate (or was released)
+    let mut apex_from_release = false; // first drop starts at its apex
+    let mut bounces: Vec<Bounce> = Vec::new();
+    let mut trajectory = Vec::new();
+    let mut gaps = Vec::new();
+    let mut came_to_rest = false;
+    let mut next_sample = 0.0;
+
+    loop {
+        // Flight: from the release (or the initial apex) down to the plate.
+        let v_in = impact_speed(height);
+        let rise = if apex_from_release { v_in / g } else { 0.0 };
+        let t_in = t_release + rise + v_in / g;
+        if let Stop::Duration(d) = cfg.stop {
+            if t_in > d {
+                break;
+            }
+        }
+        if let Some(iv) = cfg.trajectory_interval {
+            let apex_t = t_release + rise;
+            while next_sample < t_in {
+                let dt = next_sample - apex_t;
+                trajectory.push(TrajectoryRow {
+                    t: next_sample,
+                    height: height - 0.5 * g * dt * dt,
+                });
+                next_sample += iv;
+            }
+        }
+
+        // The sphere as it is now, with this impact's vapour law.
+        let scale = (mass / base.sphere.mass).cbrt();
+        let mut params = base;
+        params.sphere.mass = mass;
+        params.sphere.diameter = base.sphere.diameter * scale;
+        // Keep the material's sound speed c^2 ~ kappa d / M: kappa scales as d^2.
+        params.kappa = base.kappa * scale * scale;
+        if let Some(f) = &cfg.fluctuations {
+            params.trap_height = truncated_normal(&mut rng, base.trap_height, f.trap_height_spread);
+            params.build_rate = truncated_normal(&mut rng, base.build_rate, f.build_rate_spread);
+        } else {
+            // Keep the generator's stream independent of whether fluctuations are on.
+            let _: u64 = rng.random();
+        }
+        let mut icfg = ImpactConfig::new(height, cfg.hot);
+        icfg.params = params;
+        icfg.stepper = cfg.numerics.stepper;
+        icfg.dt = cfg.numerics.dt;
+        icfg.accuracy = cfg.numerics.accuracy;
+        icfg.trace_interval = match (cfg.trajectory_interval, cfg.gap_interval) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        let imp = run_impact(&icfg)?;
+        let r = &imp.result;
+        let t_out = t_in + r.contact_time;
+        if let Some(iv) = cfg.trajectory_interval {
+            let radius = params.sphere.radius();
+            for row in imp.trace.iter().filter(|row| row.t <= r.contact_time) {
+                if t_in + row.t >= next_sample {
+                    trajectory.push(TrajectoryRow {
+                        t: t_in + row.t,
+                        height: row.centre_height - radius,
+                    });
+                    next_sample = t_in + row.t + iv;
+                }
+            }
+        }
+        if let Some(iv) = cfg.gap_interval {
+            let gap = resample(
+                imp.trace
+                    .iter()
+                    .filter(|row| row.t <= r.contact_time)
+                    .map(|row| (row.t, row.gap)),
+                iv,
+            );
+            gaps.push((t_in, gap));
+        }
+        bounces.push(Bounce {
+            index: bounces.len(),
+            t_in,
+            t_out,
+            drop_height: height,
+            impact_speed: v_in,
+            release_speed: impact_speed(r.rebound_height),
+            rebound_height: r.rebound_height,
+            energy_change: mass * g * (r.rebound_height - height),
+            contact_time: r.contact_time,
+            mass,
+            diameter: params.sphere.diameter,
+            trap_height: params.trap_height,
+            build_rate: params.build_rate,
+            gap_cycles: r.gap_cycles,
+            gap_frequency: r.gap_frequency,
+        });
+        if cfg.hot {
+            if let Some(dm) = cfg.mass_loss {
+                mass -= dm;
+                if mass <= 0.1 * base.sphere.mass {
+                    return Err(Error::Simulation(format!(
+                        "the sphere boiled away to {mass:.3e} kg after {} impacts",
+                        bounces.len()
+                    )));
+                }
+            }
+        }
+        height = r.rebound_height;
+        t_release = t_out;
+        apex_from_release = true;
+        if r.rested || height < cfg.rest_height {
+            came_to_rest = true;
+            break;
+        }
+        if let Stop::Bounces(n) = cfg.stop {
+            if bounces.len() >= n {
+                break;
+            }
+        }
+    }
+    // The last flight, up to the next touch (or the end of the duration).
+    if let (Some(iv), false) = (cfg.trajectory_interval, came_to_rest) {
+        let v = impact_speed(height);
+        let apex_t = t_release + v / g;
+        let end = match cfg.stop {
+            Stop::Duration(d) => d.min(apex_t + v / g),
+            Stop::Bounces(_) => apex_t + v / g,
+        };
+        while next_sample < end {
+            let dt = next_sample - apex_t;
+            trajectory.push(TrajectoryRow {
+                t: next_sample,
+                height: height - 0.5 * g * dt * dt,
+            });
+            next_sample += iv;
+        }
+    }
+
+    let steady_height = (!came_to_rest && bounces.len() >= 10).then(|| {
+        bounces[bounces.len() - 10..]
+            .iter()
+            .map(|b| b.rebound_height)
+            .sum::<f64>()
+            / 10.0
+    });
+    let tail = &bounces[bounces.len() / 2..];
+    let mean = tail.iter().map(|b| b.energy_change).sum::<f64>() / tail.len() as f64;
+    let var = tail
+        .iter()
+        .map(|b| (b.energy_change - mean).powi(2))
+        .sum::<f64>()
+        / (tail.len().max(2) - 1) as f64;
+    Ok(Sequence {
+        bounces,
+        steady_height,
+        came_to_rest,
+        energy_change_mean: mean,
+        energy_change_std: var.sqrt(),
+        wall_seconds: start.elapsed().as_secs_f64(),
+        trajectory,
+        gaps,
+    })
+}
+
+/// Resamples (t, x) pairs, t increasing, onto a uniform grid from 0 with step `interval` by
+/// linear interpolation.
+fn resample(points: impl Iterator<Item = (f64, f64)>, interval: f64) -> Vec<f64> {
+    let pts: Vec<(f64, f64)> = points.collect();
+    let Some(&(t_end, _)) = pts.last() else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let mut k = 0;
+    let mut t = 0.0;
+    while t <= t_end {
+        while k + 1 < pts.len() && pts[k + 1].0 < t {
+            k += 1;
+        }
+        let (t0, x0) = pts[k];
+        let (t1, x1) = pts[(k + 1).min(pts.len() - 1)];
+        let w = if t1 > t0 {
+            ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        out.push(x0 + w * (x1 - x0));
+        t = out.len() as f64 * interval;
+    }
+    out
+}
