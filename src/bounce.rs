@@ -193,10 +193,10 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
         let v_in = impact_speed(height);
         let rise = if apex_from_release { v_in / g } else { 0.0 };
         let t_in = t_release + rise + v_in / g;
-        if let Stop::Duration(d) = cfg.stop {
-            if t_in > d {
-                break;
-            }
+        if let Stop::Duration(d) = cfg.stop
+            && t_in > d
+        {
+            break;
         }
         if let Some(iv) = cfg.trajectory_interval {
             let apex_t = t_release + rise;
@@ -275,15 +275,15 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
             gap_cycles: r.gap_cycles,
             gap_frequency: r.gap_frequency,
         });
-        if cfg.hot {
-            if let Some(dm) = cfg.mass_loss {
-                mass -= dm;
-                if mass <= 0.1 * base.sphere.mass {
-                    return Err(Error::Simulation(format!(
-                        "the sphere boiled away to {mass:.3e} kg after {} impacts",
-                        bounces.len()
-                    )));
-                }
+        if cfg.hot
+            && let Some(dm) = cfg.mass_loss
+        {
+            mass -= dm;
+            if mass <= 0.1 * base.sphere.mass {
+                return Err(Error::Simulation(format!(
+                    "the sphere boiled away to {mass:.3e} kg after {} impacts",
+                    bounces.len()
+                )));
             }
         }
         height = r.rebound_height;
@@ -293,10 +293,10 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
             came_to_rest = true;
             break;
         }
-        if let Stop::Bounces(n) = cfg.stop {
-            if bounces.len() >= n {
-                break;
-            }
+        if let Stop::Bounces(n) = cfg.stop
+            && bounces.len() >= n
+        {
+            break;
         }
     }
     // The last flight, up to the next touch (or the end of the duration).

@@ -848,11 +848,16 @@ fn calibrate_alpha(a: CalibrateAlphaArgs) -> Result<()> {
     let value = serde_json::to_value(&cal).expect("serialises");
     print(a.json, value, || {
         format!(
-            "alpha = {:.4e} Pa/s puts the equilibrium at {:.4} m (target {:.4} m); \
+            "alpha = {:.4e} Pa/s puts the equilibrium at {:.4} m (target {:.4} m{}); \
              alphas from {:.4e} to {:.4e} Pa/s give it within {:.1} mm; the paper uses 1.5e8 Pa/s",
             cal.best_alpha,
             cal.equilibrium_height.unwrap_or(f64::NAN),
             cal.steady_height,
+            if cal.within_tolerance {
+                ""
+            } else {
+                ", NOT within tolerance: the response jumps here"
+            },
             cal.alpha_range[0],
             cal.alpha_range[1],
             cal.tolerance * 1e3

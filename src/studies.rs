@@ -400,24 +400,48 @@ pub struct AlphaCalibration {
     pub steady_height: f64,
     /// Tolerance on the height [m].
     pub tolerance: f64,
-    /// Build-up rate that puts the crossing of injection and loss at the target [Pa/s].
+    /// Build-up rate at the centre (in log) of `alpha_range` [Pa/s].
     pub best_alpha: f64,
-    /// Range of alpha whose crossing lies within the tolerance of the target [Pa/s].
-    pub alpha_range: [f64; 2],
-    /// Equilibrium height of a check sweep with `best_alpha` [m].
+    /// Equilibrium height with `best_alpha` [m].
     pub equilibrium_height: Option<f64>,
+    /// Whether `equilibrium_height` is within `tolerance` of the target.
+    pub within_tolerance: bool,
+    /// Range of alpha whose equilibrium lies within the tolerance of the target [Pa/s].
+    pub alpha_range: [f64; 2],
     /// Gap cycles of the hot impact from the target height with `best_alpha`.
     pub gap_cycles: usize,
-    /// Hot impacts run.
-    pub impacts: usize,
+    /// Drop heights of the local sweep each alpha is judged on [m].
+    pub heights: Vec<f64>,
+}
+
+/// Equilibrium height [m] for build-up rate `alpha` over `heights`: the first height where the
+/// hot rebound falls below the drop height (injection below loss, since
+/// M g (H_hot - H_cold) - M g (H - H_cold) = M g (H_hot - H)), interpolated.
+fn equilibrium_for_alpha(
+    params: &ChainParams,
+    num: &Numerics,
+    heights: &[f64],
+    alpha: f64,
+) -> Result<Option<f64>> {
+    let p = ChainParams {
+        build_rate: alpha,
+        ..*params
+    };
+    let surplus: Vec<f64> = heights
+        .par_iter()
+        .map(|&h| impact(&p, num, h, true).map(|r| r.rebound_height - h))
+        .collect::<Result<_>>()?;
+    Ok((0..heights.len() - 1).find_map(|i| {
+        let (a, b) = (surplus[i], surplus[i + 1]);
+        (a > 0.0 && b <= 0.0).then(|| heights[i] + a / (a - b) * (heights[i + 1] - heights[i]))
+    }))
 }
 
 /// Finds the build-up rate alpha [Pa/s] within `bracket` that puts the equilibrium bounce
-/// height at `steady_height` [m]: where the energy injected from that height equals the energy
-/// lost there. Assumes injection grows with alpha; the hot response comes in steps as the number
-/// of gap cycles changes, so the range of alphas that keep the crossing within `tolerance` of the
-/// target is reported too: from where injection first exceeds loss at H - tol to where it stops
-/// falling short of loss at H + tol.
+/// height at `steady_height` [m], judged on a local sweep of 31 drop heights from 2/3 to 3/2
+/// of the target. The equilibrium grows with alpha but in steps (the hot response jumps as the
+/// gap cycles rearrange), so bisection finds the range of alphas whose equilibrium lies within
+/// `tolerance` of the target, and the answer is the range's geometric centre, checked.
 pub fn calibrate_alpha(
     params: &ChainParams,
     num: &Numerics,
@@ -426,7 +450,7 @@ pub fn calibrate_alpha(
     bracket: (f64, f64),
 ) -> Result<AlphaCalibration> {
     crate::error::check_range("steady_height", steady_height, 1e-3, 1.0)?;
-    crate::error::check_range("tolerance", tolerance, 1e-6, 0.5 * steady_height)?;
+    crate::error::check_range("tolerance", tolerance, 1e-6, 0.2 * steady_height)?;
     let (lo, hi) = bracket;
     if !(lo > 0.0 && hi > lo && hi <= 1e13) {
         return Err(Error::invalid(
@@ -435,61 +459,68 @@ pub fn calibrate_alpha(
             "0 < alpha_from < alpha_to <= 1e13 [Pa/s]",
         ));
     }
-    let mut impacts = 0usize;
-    // Surplus of injection over loss at height h, over M g:
-    // (H_hot - H_cold) - (H - H_cold) = H_hot - H, so no cold impact is needed.
-    let mut surplus = |alpha: f64, h: f64| -> Result<f64> {
-        impacts += 1;
-        let p = ChainParams {
-            build_rate: alpha,
-            ..*params
-        };
-        Ok(impact(&p, num, h, true)?.rebound_height - h)
+    let heights = log_space(steady_height / 1.5, steady_height * 1.5, 31)?;
+    let (h_min, h_max) = (heights[0], heights[heights.len() - 1]);
+    // Equilibrium as a number: below the range if none crossed because all lose, above if all gain.
+    let eq = |alpha: f64| -> Result<f64> {
+        Ok(match equilibrium_for_alpha(params, num, &heights, alpha)? {
+            Some(h) => h,
+            None => {
+                let p = ChainParams {
+                    build_rate: alpha,
+                    ..*params
+                };
+                if impact(&p, num, h_min, true)?.rebound_height > h_min {
+                    f64::INFINITY
+                } else {
+                    0.0
+                }
+            }
+        })
     };
-    // Bisection in log alpha for the root of surplus(alpha, h).
-    let root = |h: f64, f: &mut dyn FnMut(f64, f64) -> Result<f64>| -> Result<f64> {
-        let (mut a, mut b) = (lo.ln(), hi.ln());
-        let (fa, fb) = (f(lo, h)?, f(hi, h)?);
-        if fa > 0.0 || fb <= 0.0 {
+    // Bisection in log alpha for eq(alpha) crossing `level`; returns the final bracket.
+    let bisect = |level: f64| -> Result<((f64, f64), (f64, f64))> {
+        let (mut a, mut b) = (lo, hi);
+        let (mut ea, mut eb) = (eq(a)?, eq(b)?);
+        if ea > level || eb < level {
             return Err(Error::invalid(
                 "alpha_from/alpha_to",
                 format!("{lo:e}..{hi:e}"),
                 &format!(
-                    "a bracket where a hot impact from {h} m loses energy at alpha_from \
-                     (here {fa:+.3e} m) and gains at alpha_to (here {fb:+.3e} m)"
+                    "a bracket whose equilibrium heights ({ea:.4} m, {eb:.4} m) enclose {level:.4} m \
+                     (searched over {h_min:.4}-{h_max:.4} m)"
                 ),
             ));
         }
-        for _ in 0..40 {
-            let m = 0.5 * (a + b);
-            if f(m.exp(), h)? > 0.0 {
-                b = m;
+        while (b / a).ln() > 2e-3 {
+            let m = (a * b).sqrt();
+            let em = eq(m)?;
+            if em < level {
+                (a, ea) = (m, em);
             } else {
-                a = m;
-            }
-            if b - a < 1e-4 {
-                break;
+                (b, eb) = (m, em);
             }
         }
-        Ok((0.5 * (a + b)).exp())
+        Ok(((a, ea), (b, eb)))
     };
-    let best = root(steady_height, &mut surplus)?;
-    let range_lo = root(steady_height - tolerance, &mut surplus)?;
-    let range_hi = root(steady_height + tolerance, &mut surplus)?;
+    // The range first; the answer is its centre (in log alpha), away from the jumps at its ends
+    // where the equilibrium depends on the sweep's grid.
+    let range_lo = bisect(steady_height - tolerance)?.1.0;
+    let range_hi = bisect(steady_height + tolerance)?.0.0;
+    let best = (range_lo * range_hi).sqrt();
+    let best_eq = eq(best)?;
     let p = ChainParams {
         build_rate: best,
         ..*params
     };
-    let gap_cycles = impact(&p, num, steady_height, true)?.gap_cycles;
-    let heights = log_space(0.5 * steady_height, 2.0 * steady_height, 25)?;
-    let check = sweep(&p, num, &heights)?;
     Ok(AlphaCalibration {
         steady_height,
         tolerance,
         best_alpha: best,
-        alpha_range: [range_lo.min(range_hi), range_lo.max(range_hi)],
-        equilibrium_height: equilibrium_height(&check),
-        gap_cycles,
-        impacts,
+        equilibrium_height: best_eq.is_finite().then_some(best_eq).filter(|h| *h > 0.0),
+        within_tolerance: (best_eq - steady_height).abs() <= tolerance,
+        alpha_range: [range_lo, range_hi],
+        gap_cycles: impact(&p, num, steady_height, true)?.gap_cycles,
+        heights,
     })
 }

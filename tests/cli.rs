@@ -168,3 +168,36 @@ fn converge_reports_each_n() {
     assert_eq!(pts[2]["n"], 101);
     assert!(pts[2]["energy_injection"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn bounce_output_feeds_analyze_and_bad_contact_files_name_the_line() {
+    let seq = temp("seq.csv");
+    let v = json(&[
+        "bounce",
+        "--height",
+        "0.02",
+        "--cold",
+        "--bounces",
+        "12",
+        "--json",
+        "--out",
+        seq.to_str().unwrap(),
+    ]);
+    assert_eq!(v["bounces"].as_array().unwrap().len(), 12);
+    let a = json(&["analyze", "--contacts", seq.to_str().unwrap(), "--json"]);
+    assert_eq!(a["contacts"], 12);
+    let bad = temp("bad.csv");
+    for (text, needle) in [
+        ("t_in,t_out\n0.1,0.2\n0.05,0.06\n", "line 3"),
+        ("t_in,t_out\n0.1,0.2\n0.15,0.3\n", "line 3"),
+        ("t_in,t_out\n0.1,abc\n", "line 2"),
+        ("t_in\n0.1\n", "t_out"),
+        ("", "empty"),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let out = run(&["analyze", "--contacts", bad.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{text:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{text:?}: {err}");
+    }
+}

@@ -10,7 +10,7 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 fn hertz_stiffness_matches_hand_value() {
     // k1 = 4 * 5e4 * sqrt(7.45e-3) / (3 * 0.75) = 7672.30 N/m^1.5
     let k1 = Sphere::default().hertz_k1();
-    assert!(close(k1, 7672.300_667, 1e-9), "k1 = {k1}");
+    assert!(close(k1, 7_672.300_667, 1e-9), "k1 = {k1}");
 }
 
 #[test]

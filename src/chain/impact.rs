@@ -281,19 +281,19 @@ fn run_with_dt(cfg: &ImpactConfig, dt: f64, dt_halvings: u32, start: Instant) ->
         }
         prev = (t, gap);
 
-        if let Some(iv) = cfg.trace_interval {
-            if t >= next_trace {
-                trace.push(TraceRow {
-                    t,
-                    gap,
-                    pressure: chain.pressure,
-                    area: chain.contact_area(),
-                    centre_height: chain.centre_height(),
-                    centre_velocity: chain.centre_velocity(),
-                    plate_force: j / dt,
-                });
-                next_trace = t + iv;
-            }
+        if let Some(iv) = cfg.trace_interval
+            && t >= next_trace
+        {
+            trace.push(TraceRow {
+                t,
+                gap,
+                pressure: chain.pressure,
+                area: chain.contact_area(),
+                centre_height: chain.centre_height(),
+                centre_velocity: chain.centre_velocity(),
+                plate_force: j / dt,
+            });
+            next_trace = t + iv;
         }
 
         // End: off the plate, rising, and the bottom can no longer reach the plate before the

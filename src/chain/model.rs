@@ -264,7 +264,7 @@ impl Chain {
             f[i + 1] -= tension;
         }
         self.lambda_min = lambda_min;
-        if !(lambda_min > 0.0) || !lambda_min.is_finite() {
+        if lambda_min.is_nan() || lambda_min <= 0.0 || lambda_min.is_infinite() {
             return Err(Error::Simulation(format!(
                 "the chain folded through itself at t = {:.6e} s (smallest stretch {lambda_min:.3e}); \
                  the time step is too large for this impact",

@@ -1,5 +1,5 @@
-//! PNG figures of the studies: the paper's Fig. 4c-d, Supp. Figs. 5b-c and 6c-d, and the steppers'
-//! speed-accuracy trade. Drawn with plotters' bitmap backend and the bundled DejaVu Sans font, so
+//! PNG figures of the studies and experiments: the paper's Figs. 1d-f, 2a-d and 4c-d, Supp. Figs.
+//! 3c-d, 5b-c and 6c-d, power spectra, and the steppers' speed-accuracy trade. Drawn with plotters' bitmap backend and the bundled DejaVu Sans font, so
 //! no system fonts are needed.
 //!
 //! Plotters does not clip series to the plotting area, so every axis range here covers all the
@@ -374,7 +374,7 @@ pub fn tradeoff(path: &Path, rows: &[TradeoffRow]) -> Result<()> {
 /// blues with open circles, the others in reds and oranges with filled ones.
 pub fn bounce_heights(path: &Path, series: &[(&str, Vec<f64>)], title: &str) -> Result<()> {
     let (mut cold, mut hot) = (0, 0);
-    let drawn: Vec<(&str, Style, Vec<(f64, f64)>)> = series
+    let drawn: Vec<_> = series
         .iter()
         .map(|(label, heights)| {
             let style = if label.contains("cold") {
@@ -752,7 +752,7 @@ impl Ranged for LogScale {
 /// if the range holds fewer than two mantissas 1 to 9.
 fn log_ticks(range: Range<f64>, max: usize) -> Vec<f64> {
     let (lo, hi) = (range.start.min(range.end), range.start.max(range.end));
-    if max == 0 || !(lo > 0.0 && hi.is_finite()) {
+    if max == 0 || lo.is_nan() || lo <= 0.0 || !hi.is_finite() {
         return Vec::new();
     }
     // Tolerance for the rounding of logarithms at the ends.
@@ -883,9 +883,7 @@ where
 }
 
 /// The legend glyph of a black dashed line.
-fn dashed_legend<DB: DrawingBackend>(
-    (x, y): (i32, i32),
-) -> ComposedElement<(i32, i32), DB, PathElement<(i32, i32)>, PathElement<(i32, i32)>> {
+fn dashed_legend<DB: DrawingBackend>((x, y): (i32, i32)) -> Dashes<DB> {
     let dash = |from, to| PathElement::new([(from, 0), (to, 0)], BLACK.stroke_width(2));
     EmptyElement::at((x + GLYPH_CENTER, y)) + dash(-13, -3) + dash(3, 13)
 }
@@ -958,6 +956,9 @@ where
 
 /// A legend entry's glyph: a short line (or none) through a circle, in pixels.
 type Glyph<DB> = ComposedElement<(i32, i32), DB, PathElement<(i32, i32)>, Circle<(i32, i32), i32>>;
+
+/// The legend glyph of a dashed line: two dashes, in pixels.
+type Dashes<DB> = ComposedElement<(i32, i32), DB, PathElement<(i32, i32)>, PathElement<(i32, i32)>>;
 
 /// How a data series is drawn: circles, filled or open, optionally joined by a line.
 #[derive(Debug, Clone, Copy)]
@@ -1134,7 +1135,7 @@ mod tests {
     /// Checks `path` is a PNG, then removes it.
     fn assert_png(path: &Path) {
         let bytes = std::fs::read(path).expect("figure written");
-        std::fs::copy(path, std::path::Path::new("/tmp/lf-view").join(path.file_name().unwrap())).unwrap(); std::fs::remove_file(path).expect("figure removed");
+        std::fs::remove_file(path).expect("figure removed");
         assert!(bytes.starts_with(&[0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n']));
     }
 
@@ -1354,112 +1355,5 @@ mod tests {
         let path = temp_png("spectrum");
         spectrum(&path, &freqs, &power, "Spectrum: test", "m² s").unwrap();
         assert_png(&path);
-    }
-
-    #[test]
-    fn zz_view_tmp() {
-        let d = std::path::PathBuf::from("/tmp/lf-view");
-        let cold: Vec<f64> = (0..25).map(|n| 0.06 * 0.75_f64.powi(n)).collect();
-        let hot: Vec<f64> = (0..25).map(|n| 0.025 + 0.035 * 0.7_f64.powi(n)).collect();
-        let low: Vec<f64> = (0..25).map(|n| 0.025 - 0.023 * 0.7_f64.powi(n)).collect();
-        let series = [("cold, 6 cm", cold), ("hot, 6 cm", hot), ("hot, 2 mm", low)];
-        bounce_heights(&d.join("bh.png"), &series, "Fig. 1d-f: rebound heights").unwrap();
-        bounce_heights(
-            &d.join("bh3.png"),
-            &[("hot, 6 cm", vec![0.06, 0.05, 0.045])],
-            "three",
-        )
-        .unwrap();
-        let t: Vec<f64> = (0..200000).map(|i| i as f64 * 1e-5).collect();
-        let height: Vec<f64> = t
-            .iter()
-            .map(|&t| {
-                let p = t % 0.2 - 0.1;
-                (0.05 - 0.5 * 9.81 * p * p).max(0.0)
-            })
-            .collect();
-        trajectory(
-            &d.join("traj.png"),
-            &t,
-            &height,
-            "Fig. 2a: trajectory on the hot plate",
-        )
-        .unwrap();
-        let heights = [0.002_f64, 0.005, 0.01, 0.02, 0.05, 0.1];
-        let loss: Vec<(f64, f64)> = heights.iter().map(|&h| (h, 1e-4 * h)).collect();
-        let injection: Vec<(f64, f64)> = (0..60)
-            .map(|i| {
-                let h = 0.002 * 1.07_f64.powi(i);
-                (h, 3e-6 * (1.0 + 0.3 * (i as f64 * 1.7).sin()))
-            })
-            .collect();
-        let binned: Vec<(f64, f64)> = heights
-            .iter()
-            .map(|&h| (h, 3e-6 * (1.0 - 0.5 * h)))
-            .collect();
-        fig2c(&d.join("fig2c.png"), &loss, &injection, &binned, Some(0.03)).unwrap();
-        let hh = [0.002_f64, 0.005, 0.01, 0.02, 0.05, 0.1];
-        let hp: Vec<f64> = hh.iter().map(|h| 5.0 * h.powf(0.6)).collect();
-        let hc: Vec<f64> = hh.iter().map(|h| 5e-3 * h.powf(-0.1)).collect();
-        let sc = |v: &[f64], k: f64| v.iter().map(|x| x * k).collect::<Vec<f64>>();
-        supp_fig3(
-            &d.join("sf3.png"),
-            &hh,
-            &sc(&hp, 0.9),
-            &sc(&hp, 0.85),
-            &sc(&hc, 1.1),
-            &sc(&hc, 1.15),
-            &hp,
-            &hc,
-        )
-        .unwrap();
-        let hc2: Vec<f64> = hh.iter().map(|h| 5e-5 * h.powf(-0.8)).collect();
-        supp_fig3(
-            &d.join("sf3log.png"),
-            &hh,
-            &sc(&hp, 0.9),
-            &sc(&hp, 0.85),
-            &sc(&hc2, 1.1),
-            &sc(&hc2, 1.15),
-            &hp,
-            &hc2,
-        )
-        .unwrap();
-        let t: Vec<f64> = (0..20).map(|i| i as f64 * 30.0).collect();
-        let mass: Vec<f64> = t.iter().map(|t| 0.5e-3 * (1.0 - 2e-4 * t)).collect();
-        mass_loss(&d.join("mass.png"), &t, &mass).unwrap();
-        let freqs: Vec<f64> = (0..400).map(|i| i as f64 * 50.0).collect();
-        let power: Vec<f64> = freqs
-            .iter()
-            .map(|&f| {
-                1e-12 / (1.0 + ((f - 3200.0) / 150.0).powi(2)) + 1e-18 + 1e-14 / (1.0 + f / 100.0)
-            })
-            .collect();
-        spectrum(
-            &d.join("spec.png"),
-            &freqs,
-            &power,
-            "Power spectrum of the gap",
-            "m² s",
-        )
-        .unwrap();
-        // typical hot impact for fig4c
-        let t: Vec<f64> = (0..7000).map(|i| i as f64 * 1e-6).collect();
-        let gap: Vec<f64> = t
-            .iter()
-            .map(|&t| {
-                let env = (std::f64::consts::PI * t / 7e-3).sin();
-                40e-6 * env * (1.0 + (2.0 * std::f64::consts::PI * 2500.0 * t).sin()) - 3e-6
-            })
-            .collect();
-        fig4c(
-            &d.join("fig4c.png"),
-            &t,
-            &gap,
-            &freqs,
-            &power,
-            "Fig. 4c: gap under a hot impact",
-        )
-        .unwrap();
     }
 }
