@@ -1,29 +1,38 @@
-//! The paper's three bounce experiments (Fig. 1d-f) through the library API.
+//! The paper's three bounce experiments (Fig. 1d-f) through the library API, drawn together.
 //!
-//! `cargo run --release --example bounce_sequences`
+//! `cargo run --release --example bounce_sequences [fig1def.png]`
 
-use leidenfrost::bounce::{BounceConfig, run_sequence};
+use leidenfrost::bounce::{BounceConfig, Stop, run_sequence};
+use leidenfrost::output::plot;
 
 fn main() -> leidenfrost::Result<()> {
-    for (label, h, hot) in [
-        ("cold from 6 cm", 0.06, false),
-        ("hot from 6 cm", 0.06, true),
-        ("hot from 2 mm", 0.002, true),
+    let mut series = Vec::new();
+    for (label, h, hot, n) in [
+        ("cold, 6 cm (Fig. 1d)", 0.06, false, 300),
+        ("hot, 6 cm (Fig. 1e)", 0.06, true, 100),
+        ("hot, 2 mm (Fig. 1f)", 0.002, true, 100),
     ] {
-        let seq = run_sequence(&BounceConfig::new(h, hot))?;
-        let heights: Vec<String> = seq
-            .bounces
-            .iter()
-            .map(|b| format!("{:.2}", b.rebound_height * 100.0))
-            .collect();
+        let mut cfg = BounceConfig::new(h, hot);
+        cfg.stop = Stop::Bounces(n);
+        let seq = run_sequence(&cfg)?;
         println!(
-            "{label}: {} bounces, steady height {:?} m, came to rest {}, {:.2} s wall\n  rebound heights [cm]: {}",
+            "{label}: {} bounces, steady height {:?} m, came to rest {}, {:.2} s wall",
             seq.bounces.len(),
             seq.steady_height,
             seq.came_to_rest,
             seq.wall_seconds,
-            heights.join(" ")
         );
+        let heights: Vec<f64> = std::iter::once(h)
+            .chain(seq.bounces.iter().map(|b| b.rebound_height))
+            .collect();
+        series.push((label, heights));
+    }
+    if let Some(path) = std::env::args().nth(1) {
+        plot::bounce_heights(
+            std::path::Path::new(&path),
+            &series,
+            "Fig. 1d-f: bounce height against bounce number",
+        )?;
     }
     Ok(())
 }

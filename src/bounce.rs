@@ -96,6 +96,9 @@ pub struct Bounce {
     pub rebound_height: f64,
     /// Energy gained (+) or lost (-) in the impact, M g (rebound - drop) [J].
     pub energy_change: f64,
+    /// On a hot plate, the energy injected as the experiments define it (eq. 3):
+    /// M g (rebound - cold rebound from the same height, same sphere) [J].
+    pub energy_injection: Option<f64>,
     /// Contact time [s].
     pub contact_time: f64,
     /// Sphere mass during the impact [kg].
@@ -136,6 +139,10 @@ pub struct Sequence {
     pub energy_change_mean: f64,
     /// Standard deviation of the energy change over the last half of the bounces [J].
     pub energy_change_std: f64,
+    /// Mean energy injected per impact over the last half of the bounces (hot plate) [J].
+    pub energy_injection_mean: Option<f64>,
+    /// Its standard deviation: the bounce-to-bounce spread of Fig. 2b's inset [J].
+    pub energy_injection_std: Option<f64>,
     /// Wall-clock time [s].
     pub wall_seconds: f64,
     /// Trajectory samples (empty unless asked for).
@@ -235,6 +242,15 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
         };
         let imp = run_impact(&icfg)?;
         let r = &imp.result;
+        let energy_injection = if cfg.hot {
+            let mut cold = icfg.clone();
+            cold.hot = false;
+            cold.trace_interval = None;
+            let cold_rebound = run_impact(&cold)?.result.rebound_height;
+            Some(mass * g * (r.rebound_height - cold_rebound))
+        } else {
+            None
+        };
         let t_out = t_in + r.contact_time;
         if let Some(iv) = cfg.trajectory_interval {
             let radius = params.sphere.radius();
@@ -267,6 +283,7 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
             release_speed: impact_speed(r.rebound_height),
             rebound_height: r.rebound_height,
             energy_change: mass * g * (r.rebound_height - height),
+            energy_injection,
             contact_time: r.contact_time,
             mass,
             diameter: params.sphere.diameter,
@@ -325,18 +342,17 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
             / 10.0
     });
     let tail = &bounces[bounces.len() / 2..];
-    let mean = tail.iter().map(|b| b.energy_change).sum::<f64>() / tail.len() as f64;
-    let var = tail
-        .iter()
-        .map(|b| (b.energy_change - mean).powi(2))
-        .sum::<f64>()
-        / (tail.len().max(2) - 1) as f64;
+    let (mean, std) = mean_std(tail.iter().map(|b| b.energy_change));
+    let injection: Vec<f64> = tail.iter().filter_map(|b| b.energy_injection).collect();
+    let (inj_mean, inj_std) = mean_std(injection.iter().copied());
     Ok(Sequence {
         bounces,
         steady_height,
         came_to_rest,
         energy_change_mean: mean,
-        energy_change_std: var.sqrt(),
+        energy_change_std: std,
+        energy_injection_mean: (!injection.is_empty()).then_some(inj_mean),
+        energy_injection_std: (!injection.is_empty()).then_some(inj_std),
         wall_seconds: start.elapsed().as_secs_f64(),
         trajectory,
         gaps,
@@ -368,4 +384,18 @@ fn resample(points: impl Iterator<Item = (f64, f64)>, interval: f64) -> Vec<f64>
         t = out.len() as f64 * interval;
     }
     out
+}
+
+/// Mean and sample standard deviation (0 for fewer than two values).
+fn mean_std(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let v: Vec<f64> = values.collect();
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    if v.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+    (mean, var.sqrt())
 }

@@ -114,7 +114,15 @@ fn fluctuations_are_seeded_reproducible_and_spread_the_injection() {
     assert_eq!(heights(&a), heights(&b), "same seed, same sequence");
     assert_ne!(heights(&a), heights(&c), "another seed, another sequence");
     let steady = sequence(0.035, true, 30);
-    assert!(a.energy_change_std > 5.0 * steady.energy_change_std.max(1e-9));
+    let (spread, calm) = (
+        a.energy_injection_std.unwrap(),
+        steady.energy_injection_std.unwrap(),
+    );
+    assert!(
+        spread > 5.0 * calm.max(1e-9),
+        "injection spread {spread} J vs {calm} J"
+    );
+    assert!(a.energy_injection_mean.unwrap() > 0.0);
     let ls: Vec<f64> = a.bounces.iter().map(|b| b.trap_height).collect();
     assert!(ls.iter().all(|l| *l > 0.0) && ls.windows(2).any(|w| w[0] != w[1]));
 }
