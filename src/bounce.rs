@@ -194,6 +194,10 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
     let mut gaps = Vec::new();
     let mut came_to_rest = false;
     let mut next_sample = 0.0;
+    let pb = match cfg.stop {
+        Stop::Bounces(n) => crate::progress::bar(n as u64, "bounce: impacts"),
+        Stop::Duration(d) => crate::progress::bar((d * 1e3) as u64, "bounce: simulated ms"),
+    };
 
     loop {
         // Flight: from the release (or the initial apex) down to the plate.
@@ -303,6 +307,10 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
                 )));
             }
         }
+        match cfg.stop {
+            Stop::Bounces(_) => pb.inc(1),
+            Stop::Duration(_) => pb.set_position((t_out * 1e3) as u64),
+        }
         height = r.rebound_height;
         t_release = t_out;
         apex_from_release = true;
@@ -316,6 +324,7 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
             break;
         }
     }
+    pb.finish_and_clear();
     // The last flight, up to the next touch (or the end of the duration).
     if let (Some(iv), false) = (cfg.trajectory_interval, came_to_rest) {
         let v = impact_speed(height);

@@ -19,6 +19,7 @@ pub mod chain;
 pub mod error;
 pub mod material;
 pub mod output;
+pub mod progress;
 pub mod studies;
 
 pub use error::{Error, Result};

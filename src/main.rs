@@ -380,6 +380,7 @@ struct CalibrateAlphaArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    leidenfrost::progress::enable();
     let outcome = match cli.command {
         Command::Impact(a) => impact(a),
         Command::Sweep(a) => sweep(a),

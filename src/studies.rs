@@ -3,6 +3,7 @@
 
 use crate::chain::{ChainParams, ImpactConfig, ImpactResult, Stepper, run_impact};
 use crate::error::{Error, Result};
+use indicatif::ParallelProgressIterator;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -95,10 +96,13 @@ pub fn sweep(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Result<Ve
         .iter()
         .flat_map(|&h| [(h, false), (h, true)])
         .collect();
+    let pb = crate::progress::bar(runs.len() as u64, "sweep: impacts");
     let results: Vec<ImpactResult> = runs
         .par_iter()
+        .progress_with(pb.clone())
         .map(|&(h, hot)| impact(params, num, h, hot))
         .collect::<Result<_>>()?;
+    pb.finish_and_clear();
     let mg = params.sphere.mass * params.gravity;
     Ok(results
         .chunks(2)
@@ -176,8 +180,10 @@ pub fn calibrate_kappa(
         .iter()
         .flat_map(|&k| heights.iter().map(move |&h| (k, h)))
         .collect();
+    let pb = crate::progress::bar(runs.len() as u64, "calibrate-kappa: impacts");
     let results: Vec<ImpactResult> = runs
         .par_iter()
+        .progress_with(pb.clone())
         .map(|&(k, h)| {
             let p = ChainParams {
                 kappa: k,
@@ -186,6 +192,7 @@ pub fn calibrate_kappa(
             impact(&p, num, h, false)
         })
         .collect::<Result<_>>()?;
+    pb.finish_and_clear();
     Ok(kappas
         .iter()
         .zip(results.chunks(heights.len()))
@@ -260,8 +267,10 @@ pub fn converge(
     height: f64,
 ) -> Result<Vec<ConvergePoint>> {
     let runs: Vec<(usize, bool)> = ns.iter().flat_map(|&n| [(n, false), (n, true)]).collect();
+    let pb = crate::progress::bar(runs.len() as u64, "converge: impacts");
     let results: Vec<ImpactResult> = runs
         .par_iter()
+        .progress_with(pb.clone())
         .map(|&(n, hot)| {
             let p = ChainParams {
                 masses: n,
@@ -270,6 +279,7 @@ pub fn converge(
             impact(&p, num, height, hot)
         })
         .collect::<Result<_>>()?;
+    pb.finish_and_clear();
     let mg = params.sphere.mass * params.gravity;
     Ok(results
         .chunks(2)
@@ -345,7 +355,9 @@ pub fn tradeoff(
     let mut rows: Vec<TradeoffRow> = Vec::new();
     let mg = params.sphere.mass * params.gravity;
     let mut reference_row: Option<(f64, f64, f64)> = None; // rebound, injection, wall
+    let pb = crate::progress::bar(settings.len() as u64 + 1, "tradeoff: settings");
     for &(stepper, n, dt) in std::iter::once(&reference).chain(settings) {
+        pb.inc(1);
         let p = ChainParams {
             masses: n,
             ..*params
@@ -390,6 +402,7 @@ pub fn tradeoff(
             speedup: ref_wall / hot.wall_seconds,
         });
     }
+    pb.finish_and_clear();
     Ok((rows, refused))
 }
 
