@@ -6,7 +6,7 @@ use crate::chain::{ChainParams, ImpactConfig, run_impact};
 use crate::error::{Error, Result, check_range};
 use crate::material::impact_speed;
 use crate::studies::Numerics;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
@@ -231,9 +231,6 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
         if let Some(f) = &cfg.fluctuations {
             params.trap_height = truncated_normal(&mut rng, base.trap_height, f.trap_height_spread);
             params.build_rate = truncated_normal(&mut rng, base.build_rate, f.build_rate_spread);
-        } else {
-            // Keep the generator's stream independent of whether fluctuations are on.
-            let _: u64 = rng.random();
         }
         let mut icfg = ImpactConfig::new(height, cfg.hot);
         icfg.params = params;

@@ -43,6 +43,23 @@ pub fn impact(
     Ok(run_impact(&cfg)?.result)
 }
 
+/// Runs independent impacts (parameters, drop height, hot?) in parallel, with a progress bar
+/// named `what`; results in the order given.
+fn run_all(
+    what: &str,
+    num: &Numerics,
+    runs: &[(ChainParams, f64, bool)],
+) -> Result<Vec<ImpactResult>> {
+    let pb = crate::progress::bar(runs.len() as u64, what);
+    let results = runs
+        .par_iter()
+        .progress_with(pb.clone())
+        .map(|(p, h, hot)| impact(p, num, *h, *hot))
+        .collect::<Result<_>>();
+    pb.finish_and_clear();
+    results
+}
+
 /// `n` heights from `from` to `to` [m], evenly spaced on a log scale.
 pub fn log_space(from: f64, to: f64, n: usize) -> Result<Vec<f64>> {
     if !(from > 0.0 && to > from && from.is_finite() && to.is_finite()) {
@@ -92,17 +109,11 @@ pub struct SweepPoint {
 
 /// Fig. 4d: cold and hot impacts over `heights`, in parallel.
 pub fn sweep(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Result<Vec<SweepPoint>> {
-    let runs: Vec<(f64, bool)> = heights
+    let runs: Vec<(ChainParams, f64, bool)> = heights
         .iter()
-        .flat_map(|&h| [(h, false), (h, true)])
+        .flat_map(|&h| [(*params, h, false), (*params, h, true)])
         .collect();
-    let pb = crate::progress::bar(runs.len() as u64, "sweep: impacts");
-    let results: Vec<ImpactResult> = runs
-        .par_iter()
-        .progress_with(pb.clone())
-        .map(|&(h, hot)| impact(params, num, h, hot))
-        .collect::<Result<_>>()?;
-    pb.finish_and_clear();
+    let results = run_all("sweep: impacts", num, &runs)?;
     let mg = params.sphere.mass * params.gravity;
     Ok(results
         .chunks(2)
@@ -176,23 +187,14 @@ pub fn calibrate_kappa(
     kappas: &[f64],
     heights: &[f64],
 ) -> Result<Vec<KappaPoint>> {
-    let runs: Vec<(f64, f64)> = kappas
+    let runs: Vec<(ChainParams, f64, bool)> = kappas
         .iter()
-        .flat_map(|&k| heights.iter().map(move |&h| (k, h)))
-        .collect();
-    let pb = crate::progress::bar(runs.len() as u64, "calibrate-kappa: impacts");
-    let results: Vec<ImpactResult> = runs
-        .par_iter()
-        .progress_with(pb.clone())
-        .map(|&(k, h)| {
-            let p = ChainParams {
-                kappa: k,
-                ..*params
-            };
-            impact(&p, num, h, false)
+        .flat_map(|&kappa| {
+            let p = ChainParams { kappa, ..*params };
+            heights.iter().map(move |&h| (p, h, false))
         })
-        .collect::<Result<_>>()?;
-    pb.finish_and_clear();
+        .collect();
+    let results = run_all("calibrate-kappa: impacts", num, &runs)?;
     Ok(kappas
         .iter()
         .zip(results.chunks(heights.len()))
@@ -266,20 +268,14 @@ pub fn converge(
     ns: &[usize],
     height: f64,
 ) -> Result<Vec<ConvergePoint>> {
-    let runs: Vec<(usize, bool)> = ns.iter().flat_map(|&n| [(n, false), (n, true)]).collect();
-    let pb = crate::progress::bar(runs.len() as u64, "converge: impacts");
-    let results: Vec<ImpactResult> = runs
-        .par_iter()
-        .progress_with(pb.clone())
-        .map(|&(n, hot)| {
-            let p = ChainParams {
-                masses: n,
-                ..*params
-            };
-            impact(&p, num, height, hot)
+    let runs: Vec<(ChainParams, f64, bool)> = ns
+        .iter()
+        .flat_map(|&masses| {
+            let p = ChainParams { masses, ..*params };
+            [(p, height, false), (p, height, true)]
         })
-        .collect::<Result<_>>()?;
-    pb.finish_and_clear();
+        .collect();
+    let results = run_all("converge: impacts", num, &runs)?;
     let mg = params.sphere.mass * params.gravity;
     Ok(results
         .chunks(2)
@@ -440,10 +436,11 @@ fn equilibrium_for_alpha(
         build_rate: alpha,
         ..*params
     };
-    let surplus: Vec<f64> = heights
-        .par_iter()
-        .map(|&h| impact(&p, num, h, true).map(|r| r.rebound_height - h))
-        .collect::<Result<_>>()?;
+    let runs: Vec<(ChainParams, f64, bool)> = heights.iter().map(|&h| (p, h, true)).collect();
+    let surplus: Vec<f64> = run_all("calibrate-alpha: impacts", num, &runs)?
+        .iter()
+        .map(|r| r.rebound_height - r.drop_height)
+        .collect();
     Ok((0..heights.len() - 1).find_map(|i| {
         let (a, b) = (surplus[i], surplus[i + 1]);
         (a > 0.0 && b <= 0.0).then(|| heights[i] + a / (a - b) * (heights[i + 1] - heights[i]))
