@@ -157,226 +157,330 @@ pub fn auto_dt(params: &ChainParams, stepper: Stepper, speed: f64, accuracy: f64
 /// Runs one impact. A given `dt` beyond the stability limit is refused; an automatic one is
 /// halved and the impact rerun if the chain stiffens beyond it.
 pub fn run_impact(cfg: &ImpactConfig) -> Result<Impact> {
-    cfg.params.validate()?;
-    check_range("height", cfg.drop_height, 0.0, 100.0)?;
-    check_range("accuracy", cfg.accuracy, 1e-3, 1e6)?;
-    check_range("max_duration", cfg.max_duration, 1e-6, 1e3)?;
-    let speed = impact_speed(cfg.drop_height);
-    let start = Instant::now();
-    match cfg.dt {
-        Some(dt) => {
-            check_range("dt", dt, 1e-15, 1.0)?;
-            let limit = match cfg.stepper {
-                Stepper::Explicit => cfg.params.explicit_stability_limit(1.0),
-                Stepper::Implicit => cfg.params.chain_stability_limit(1.0),
-            };
-            if dt > limit {
-                return Err(Error::UnstableStep {
-                    dt,
-                    limit,
-                    stepper: cfg.stepper.name().into(),
-                    context: " of the unstrained chain".into(),
-                });
-            }
-            run_with_dt(cfg, dt, 0, start)
-        }
-        None => {
-            let mut dt = auto_dt(&cfg.params, cfg.stepper, speed, cfg.accuracy);
-            for halvings in 0..12 {
-                match run_with_dt(cfg, dt, halvings, start) {
-                    Err(Error::UnstableStep { .. }) | Err(Error::Simulation(_))
-                        if halvings < 11 =>
-                    {
-                        dt *= 0.5
-                    }
-                    other => return other,
-                }
-            }
-            unreachable!("the loop returns on its last pass")
-        }
-    }
+    let mut run = ImpactRun::start(cfg)?;
+    run.advance_to(f64::INFINITY)?;
+    run.finish()
 }
 
-fn run_with_dt(cfg: &ImpactConfig, dt: f64, dt_halvings: u32, start: Instant) -> Result<Impact> {
-    let p = &cfg.params;
-    let speed = impact_speed(cfg.drop_height);
-    let mut chain = Chain::new(*p, cfg.stepper, cfg.hot, true, 0.0, -speed)?;
-    let radius = p.sphere.radius();
-    let centre0 = chain.centre_height();
-    let max_steps = (cfg.max_duration / dt).ceil() as u64;
-    let g = p.gravity;
+/// An impact that can be advanced piece by piece (the world's per-contact subsystem).
+#[derive(Debug, Clone)]
+pub struct ImpactRun {
+    cfg: ImpactConfig,
+    automatic: bool,
+    dt: f64,
+    dt_halvings: u32,
+    start: Instant,
+    chain: Chain,
+    centre0: f64,
+    max_steps: u64,
+    steps: u64,
+    impulse: f64,
+    peak_raw: f64,
+    last_leave: Option<f64>,
+    gap_cycles: usize,
+    opened_since_touch: bool,
+    trap_openings: usize,
+    max_gap: f64,
+    excursion_max: f64,
+    force_bins: Vec<f64>,
+    gap_samples: Vec<f64>,
+    sample_dt: f64,
+    trace: Vec<TraceRow>,
+    next_trace: f64,
+    prev: (f64, f64),
+    rested: bool,
+    done: bool,
+}
 
-    let mut steps: u64 = 0;
-    let mut impulse = 0.0;
-    let mut peak_raw: f64 = 0.0;
-    let mut last_leave: Option<f64> = None;
-    let mut gap_cycles = 0usize;
-    let mut opened_since_touch = false;
-    let mut trap_openings = 0usize;
-    let mut max_gap: f64 = 0.0;
-    let mut excursion_max: f64 = 0.0;
-    // Plate impulse in bins of the low-pass window / 5, for the filtered peak.
-    let bin = LOWPASS_WINDOW / 5.0;
-    let mut force_bins: Vec<f64> = Vec::new();
-    // Gap samples for the spectrum, until the last lift-off (trimmed at the end).
-    let mut gap_samples: Vec<f64> = vec![0.0];
-    let sample_dt = SPECTRUM_INTERVAL.max(dt);
-    let mut trace = Vec::new();
-    let mut next_trace = 0.0;
-    let mut prev = (chain.time, chain.gap());
-    let mut rested = false;
+/// Most halvings of an automatic step.
+const MAX_HALVINGS: u32 = 11;
 
-    loop {
-        if steps >= max_steps {
-            if chain.in_contact || chain.gap() <= 0.0 {
-                rested = true;
-                break;
+impl ImpactRun {
+    /// Validates the configuration and sets up the chain touching the plate.
+    pub fn start(cfg: &ImpactConfig) -> Result<ImpactRun> {
+        cfg.params.validate()?;
+        check_range("height", cfg.drop_height, 0.0, 100.0)?;
+        check_range("accuracy", cfg.accuracy, 1e-3, 1e6)?;
+        check_range("max_duration", cfg.max_duration, 1e-6, 1e3)?;
+        let speed = impact_speed(cfg.drop_height);
+        match cfg.dt {
+            Some(dt) => {
+                check_range("dt", dt, 1e-15, 1.0)?;
+                let limit = match cfg.stepper {
+                    Stepper::Explicit => cfg.params.explicit_stability_limit(1.0),
+                    Stepper::Implicit => cfg.params.chain_stability_limit(1.0),
+                };
+                if dt > limit {
+                    return Err(Error::UnstableStep {
+                        dt,
+                        limit,
+                        stepper: cfg.stepper.name().into(),
+                        context: " of the unstrained chain".into(),
+                    });
+                }
+                Self::with_dt(cfg, dt, false, 0, Instant::now())
             }
-            return Err(Error::Simulation(format!(
-                "the impact from {} m did not end within {} s of simulated time",
-                cfg.drop_height, cfg.max_duration
-            )));
-        }
-        chain.step(dt)?;
-        steps += 1;
-        let t = chain.time;
-        let j = chain.last_plate_impulse;
-        impulse += j;
-        peak_raw = peak_raw.max(j / dt);
-        let b = ((t - 0.5 * dt) / bin).floor().max(0.0) as usize;
-        if force_bins.len() <= b {
-            force_bins.resize(b + 1, 0.0);
-        }
-        force_bins[b] += j;
-
-        for &(ev, _) in &chain.last_events {
-            match ev {
-                Event::Touch => {
-                    max_gap = max_gap.max(excursion_max);
-                    excursion_max = 0.0;
-                    if opened_since_touch {
-                        gap_cycles += 1;
-                        opened_since_touch = false;
-                    }
-                }
-                Event::Leave => last_leave = Some(t),
-                Event::TrapOpen => {
-                    trap_openings += 1;
-                    opened_since_touch = true;
-                }
+            None => {
+                let dt = auto_dt(&cfg.params, cfg.stepper, speed, cfg.accuracy);
+                Self::with_dt(cfg, dt, true, 0, Instant::now())
             }
         }
-        let gap = chain.gap();
-        excursion_max = excursion_max.max(gap);
+    }
 
-        // Uniform samples of the gap, linearly interpolated between step ends.
-        while (gap_samples.len() as f64) * sample_dt <= t {
-            let ts = gap_samples.len() as f64 * sample_dt;
-            let w = if t > prev.0 {
-                (ts - prev.0) / (t - prev.0)
-            } else {
-                1.0
-            };
-            gap_samples.push(prev.1 + w * (gap - prev.1));
+    fn with_dt(
+        cfg: &ImpactConfig,
+        dt: f64,
+        automatic: bool,
+        dt_halvings: u32,
+        start: Instant,
+    ) -> Result<ImpactRun> {
+        let speed = impact_speed(cfg.drop_height);
+        let chain = Chain::new(cfg.params, cfg.stepper, cfg.hot, true, 0.0, -speed)?;
+        Ok(ImpactRun {
+            cfg: cfg.clone(),
+            automatic,
+            dt,
+            dt_halvings,
+            start,
+            centre0: chain.centre_height(),
+            prev: (chain.time, chain.gap()),
+            chain,
+            max_steps: (cfg.max_duration / dt).ceil() as u64,
+            steps: 0,
+            impulse: 0.0,
+            peak_raw: 0.0,
+            last_leave: None,
+            gap_cycles: 0,
+            opened_since_touch: false,
+            trap_openings: 0,
+            max_gap: 0.0,
+            excursion_max: 0.0,
+            force_bins: Vec::new(),
+            gap_samples: vec![0.0],
+            sample_dt: SPECTRUM_INTERVAL.max(dt),
+            trace: Vec::new(),
+            next_trace: 0.0,
+            rested: false,
+            done: false,
+        })
+    }
+
+    /// Time since first touch [s].
+    pub fn time(&self) -> f64 {
+        self.chain.time
+    }
+
+    /// Whether the chain has left the plate for good (or come to rest on it).
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// Centre-of-mass rise above its height at first touch [m] (negative while compressed).
+    pub fn centre_offset(&self) -> f64 {
+        self.chain.centre_height() - self.centre0
+    }
+
+    /// Centre-of-mass velocity [m/s], upwards positive.
+    pub fn centre_velocity(&self) -> f64 {
+        self.chain.centre_velocity()
+    }
+
+    /// The chain (gap, pressure, ...).
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// Steps until `time` [s] since first touch or the end of the impact, whichever is first.
+    /// Returns whether the impact has ended. An automatic step that turns out too large is
+    /// halved and the impact replayed from its start up to where it was.
+    pub fn advance_to(&mut self, time: f64) -> Result<bool> {
+        match self.advance_inner(time) {
+            Err(Error::UnstableStep { .. }) | Err(Error::Simulation(_))
+                if self.automatic && self.dt_halvings < MAX_HALVINGS =>
+            {
+                let reached = self.chain.time;
+                *self = Self::with_dt(
+                    &self.cfg,
+                    0.5 * self.dt,
+                    true,
+                    self.dt_halvings + 1,
+                    self.start,
+                )?;
+                self.advance_to(reached)?;
+                self.advance_to(time)
+            }
+            other => other,
         }
-        prev = (t, gap);
+    }
 
-        if let Some(iv) = cfg.trace_interval
-            && t >= next_trace
-        {
-            trace.push(TraceRow {
-                t,
-                gap,
-                pressure: chain.pressure,
-                area: chain.contact_area(),
-                centre_height: chain.centre_height(),
-                centre_velocity: chain.centre_velocity(),
-                plate_force: j / dt,
-            });
-            next_trace = t + iv;
-        }
-
-        // End: off the plate, rising, and the bottom can no longer reach the plate before the
-        // apex, since its reach below the centre is bounded by the internal energy.
-        if !chain.in_contact && gap > 0.0 {
-            let yc = chain.centre_height();
-            let vc = chain.centre_velocity();
-            if yc > radius {
-                if vc <= 0.0 {
-                    break; // apex: whatever comes next is the next impact
-                }
-                let reach = chain.bottom_reach(chain.internal_energy());
-                if yc - radius > reach {
+    fn advance_inner(&mut self, time: f64) -> Result<bool> {
+        let dt = self.dt;
+        let p = self.cfg.params;
+        let radius = p.sphere.radius();
+        let bin = LOWPASS_WINDOW / 5.0;
+        while !self.done && self.chain.time < time {
+            if self.steps >= self.max_steps {
+                if self.chain.in_contact || self.chain.gap() <= 0.0 {
+                    self.rested = true;
+                    self.done = true;
                     break;
                 }
+                return Err(Error::Simulation(format!(
+                    "the impact from {} m did not end within {} s of simulated time",
+                    self.cfg.drop_height, self.cfg.max_duration
+                )));
+            }
+            let chain = &mut self.chain;
+            chain.step(dt)?;
+            self.steps += 1;
+            let t = chain.time;
+            let j = chain.last_plate_impulse;
+            self.impulse += j;
+            self.peak_raw = self.peak_raw.max(j / dt);
+            let b = ((t - 0.5 * dt) / bin).floor().max(0.0) as usize;
+            if self.force_bins.len() <= b {
+                self.force_bins.resize(b + 1, 0.0);
+            }
+            self.force_bins[b] += j;
+
+            for &(ev, _) in &chain.last_events {
+                match ev {
+                    Event::Touch => {
+                        self.max_gap = self.max_gap.max(self.excursion_max);
+                        self.excursion_max = 0.0;
+                        if self.opened_since_touch {
+                            self.gap_cycles += 1;
+                            self.opened_since_touch = false;
+                        }
+                    }
+                    Event::Leave => self.last_leave = Some(t),
+                    Event::TrapOpen => {
+                        self.trap_openings += 1;
+                        self.opened_since_touch = true;
+                    }
+                }
+            }
+            let gap = chain.gap();
+            self.excursion_max = self.excursion_max.max(gap);
+
+            // Uniform samples of the gap, linearly interpolated between step ends.
+            let sample_dt = self.sample_dt;
+            while (self.gap_samples.len() as f64) * sample_dt <= t {
+                let ts = self.gap_samples.len() as f64 * sample_dt;
+                let (t0, g0) = self.prev;
+                let w = if t > t0 { (ts - t0) / (t - t0) } else { 1.0 };
+                self.gap_samples.push(g0 + w * (gap - g0));
+            }
+            self.prev = (t, gap);
+
+            if let Some(iv) = self.cfg.trace_interval
+                && t >= self.next_trace
+            {
+                self.trace.push(TraceRow {
+                    t,
+                    gap,
+                    pressure: chain.pressure,
+                    area: chain.contact_area(),
+                    centre_height: chain.centre_height(),
+                    centre_velocity: chain.centre_velocity(),
+                    plate_force: j / dt,
+                });
+                self.next_trace = t + iv;
+            }
+
+            // End: off the plate, rising, and the bottom can no longer reach the plate before
+            // the apex, since its reach below the centre is bounded by the internal energy.
+            if !chain.in_contact && gap > 0.0 {
+                let yc = chain.centre_height();
+                let vc = chain.centre_velocity();
+                if yc > radius
+                    && (vc <= 0.0 || yc - radius > chain.bottom_reach(chain.internal_energy()))
+                {
+                    // At the apex whatever comes next is the next impact.
+                    self.done = true;
+                }
             }
         }
+        Ok(self.done)
     }
 
-    let yc = chain.centre_height();
-    let vc = chain.centre_velocity();
-    let rebound_height = if rested {
-        0.0
-    } else {
-        (yc - centre0) + vc.max(0.0) * vc.max(0.0) / (2.0 * g)
-    };
-    let contact_time = if rested {
-        chain.time
-    } else {
-        last_leave.unwrap_or(chain.time)
-    };
-    let n_contact = ((contact_time / sample_dt).floor() as usize + 1).min(gap_samples.len());
-    gap_samples.truncate(n_contact);
-    let gap_frequency = if max_gap > 0.0 {
-        spectrum::dominant_frequency(&gap_samples, sample_dt, 1.0 / contact_time.max(dt))
-    } else {
-        None
-    };
-    let per_window = 5usize;
-    let peak_force = force_bins
-        .windows(per_window.min(force_bins.len()).max(1))
-        .map(|w| w.iter().sum::<f64>() / (w.len() as f64 * bin))
-        .fold(0.0, f64::max);
-    let mass = p.sphere.mass;
-    let result = ImpactResult {
-        drop_height: cfg.drop_height,
-        rebound_height,
-        impact_speed: speed,
-        release_speed: vc,
-        contact_time,
-        impulse,
-        mean_force: if contact_time > 0.0 {
-            impulse / contact_time
-        } else {
+    /// The impact's result and traces; runs it to its end first if needed.
+    pub fn finish(mut self) -> Result<Impact> {
+        self.advance_to(f64::INFINITY)?;
+        let cfg = &self.cfg;
+        let p = &cfg.params;
+        let g = p.gravity;
+        let dt = self.dt;
+        let chain = &self.chain;
+        let vc = chain.centre_velocity();
+        let rested = self.rested;
+        let rebound_height = if rested {
             0.0
-        },
-        peak_force,
-        peak_force_raw: peak_raw,
-        max_gap,
-        gap_cycles,
-        trap_openings,
-        gap_frequency,
-        energy_change: mass * g * (rebound_height - cfg.drop_height),
-        internal_energy: chain.internal_energy(),
-        rested,
-        duration: chain.time,
-        steps,
-        dt,
-        dt_halvings,
-        stepper: cfg.stepper.name(),
-        n: p.masses,
-        hot: cfg.hot,
-        wall_seconds: start.elapsed().as_secs_f64(),
-    };
-    if !result.rebound_height.is_finite() || !result.impulse.is_finite() {
-        return Err(Error::Simulation(
-            "the impact produced a non-finite result".into(),
-        ));
+        } else {
+            self.centre_offset() + vc.max(0.0) * vc.max(0.0) / (2.0 * g)
+        };
+        let contact_time = if rested {
+            chain.time
+        } else {
+            self.last_leave.unwrap_or(chain.time)
+        };
+        let sample_dt = self.sample_dt;
+        let mut gap_samples = self.gap_samples;
+        let n_contact = ((contact_time / sample_dt).floor() as usize + 1).min(gap_samples.len());
+        gap_samples.truncate(n_contact);
+        let gap_frequency = if self.max_gap > 0.0 {
+            spectrum::dominant_frequency(&gap_samples, sample_dt, 1.0 / contact_time.max(dt))
+        } else {
+            None
+        };
+        let bin = LOWPASS_WINDOW / 5.0;
+        let per_window = 5usize;
+        let peak_force = self
+            .force_bins
+            .windows(per_window.min(self.force_bins.len()).max(1))
+            .map(|w| w.iter().sum::<f64>() / (w.len() as f64 * bin))
+            .fold(0.0, f64::max);
+        let mass = p.sphere.mass;
+        let result = ImpactResult {
+            drop_height: cfg.drop_height,
+            rebound_height,
+            impact_speed: impact_speed(cfg.drop_height),
+            release_speed: vc,
+            contact_time,
+            impulse: self.impulse,
+            mean_force: if contact_time > 0.0 {
+                self.impulse / contact_time
+            } else {
+                0.0
+            },
+            peak_force,
+            peak_force_raw: self.peak_raw,
+            max_gap: self.max_gap,
+            gap_cycles: self.gap_cycles,
+            trap_openings: self.trap_openings,
+            gap_frequency,
+            energy_change: mass * g * (rebound_height - cfg.drop_height),
+            internal_energy: chain.internal_energy(),
+            rested,
+            duration: chain.time,
+            steps: self.steps,
+            dt,
+            dt_halvings: self.dt_halvings,
+            stepper: cfg.stepper.name(),
+            n: p.masses,
+            hot: cfg.hot,
+            wall_seconds: self.start.elapsed().as_secs_f64(),
+        };
+        if !result.rebound_height.is_finite() || !result.impulse.is_finite() {
+            return Err(Error::Simulation(
+                "the impact produced a non-finite result".into(),
+            ));
+        }
+        Ok(Impact {
+            result,
+            trace: self.trace,
+            gap_during_contact: gap_samples,
+            gap_interval: sample_dt,
+        })
     }
-    Ok(Impact {
-        result,
-        trace,
-        gap_during_contact: gap_samples,
-        gap_interval: sample_dt,
-    })
 }

@@ -11,7 +11,7 @@ mod impact;
 mod model;
 
 pub use impact::{
-    DEFAULT_ACCURACY, Impact, ImpactConfig, ImpactResult, TraceRow, auto_dt, run_impact,
+    DEFAULT_ACCURACY, Impact, ImpactConfig, ImpactResult, ImpactRun, TraceRow, auto_dt, run_impact,
 };
 pub use model::{Chain, Event, Phase, Stepper};
 
