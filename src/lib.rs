@@ -21,5 +21,6 @@ pub mod material;
 pub mod output;
 pub mod progress;
 pub mod studies;
+pub mod world;
 
 pub use error::{Error, Result};

@@ -21,6 +21,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a many-sphere scene (Fig. 1a): rapier world with the chain model per contact.
+    Run(RunArgs),
     /// One impact of the chain model (Fig. 4c): gap oscillations, rebound, forces.
     Impact(ImpactArgs),
     /// Cold and hot impacts over drop heights (Fig. 4d): energy loss and injection curves.
@@ -123,6 +125,41 @@ impl NumericsArgs {
             accuracy: self.accuracy,
         }
     }
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// Scene file (TOML; see scenes/README.md for the schema).
+    scene: PathBuf,
+    /// Simulated time [s] (overrides the scene's `duration`).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Normal-response model: `chain` (live chain model), `map` (the chain's response
+    /// tabulated over impact speed, cached on disk), `restitution` (constant coefficient),
+    /// `auto` (map, with the live chain for spheres whose gap is recorded). Overrides the scene.
+    #[arg(long, value_enum)]
+    fidelity: Option<leidenfrost::world::scene::Fidelity>,
+    /// Write a rerun recording of the whole run (.rrd).
+    #[arg(long)]
+    rrd: Option<PathBuf>,
+    /// Write the tracks (t, id, x, y, z, vx, vy, vz) as CSV.
+    #[arg(long)]
+    tracks: Option<PathBuf>,
+    /// Write the impacts (t, id, v_in, v_out, energy_change, contact_time, mass) as CSV.
+    #[arg(long)]
+    impacts: Option<PathBuf>,
+    /// Draw the top-down tracks of the last 0.42 s (Fig. 1a) to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Worker threads for the contacts (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Ignore the output paths written in the scene file.
+    #[arg(long)]
+    no_scene_outputs: bool,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -382,6 +419,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     leidenfrost::progress::enable();
     let outcome = match cli.command {
+        Command::Run(a) => run_scene(a),
         Command::Impact(a) => impact(a),
         Command::Sweep(a) => sweep(a),
         Command::CalibrateKappa(a) => calibrate(a),
@@ -864,5 +902,121 @@ fn calibrate_alpha(a: CalibrateAlphaArgs) -> Result<()> {
             cal.tolerance * 1e3
         )
     });
+    Ok(())
+}
+
+/// Trail shown behind each sphere in the recording and the tracks figure [s] (Fig. 1a).
+const TRAIL_SECONDS: f64 = 0.42;
+
+fn run_scene(a: RunArgs) -> Result<()> {
+    use leidenfrost::output::recording::{PlateView, Recorder, install_interrupt_flag};
+    use leidenfrost::world::{scene, sim};
+    use std::cell::RefCell;
+    use std::rc::Rc;
+    let sc = scene::load_scene(&a.scene)?;
+    let from_scene = |p: &Option<String>| {
+        if a.no_scene_outputs {
+            None
+        } else {
+            p.as_ref().map(PathBuf::from)
+        }
+    };
+    let rrd = a.rrd.clone().or_else(|| from_scene(&sc.output.rrd));
+    let tracks_path = a.tracks.clone().or_else(|| from_scene(&sc.output.tracks));
+    let impacts_path = a.impacts.clone().or_else(|| from_scene(&sc.output.impacts));
+    let plot_path = a.plot.clone().or_else(|| from_scene(&sc.output.plot));
+    let threads = a.threads.unwrap_or(0);
+    leidenfrost::error::check_range("threads", threads as f64, 0.0, 1024.0)?;
+    let n = sc.initial_spheres().len();
+    let recorder = match &rrd {
+        Some(path) => {
+            let view = PlateView {
+                dish_radius_of_curvature: match sc.plate.shape {
+                    scene::PlateShape::Flat => None,
+                    scene::PlateShape::Dish => Some(sc.plate.radius_of_curvature),
+                },
+                radius: sc.plate.radius,
+                rim_height: sc.plate.rim_height,
+                hot: sc.plate.hot,
+            };
+            let radii = vec![sc.sphere.radius(); n];
+            Some(Rc::new(RefCell::new(Recorder::create(
+                path,
+                &view,
+                &radii,
+                TRAIL_SECONDS,
+            )?)))
+        }
+        None => None,
+    };
+    let mut opts = sim::RunOptions {
+        fidelity: a.fidelity,
+        duration: a.duration,
+        interrupt: Some(install_interrupt_flag()),
+        threads,
+        ..Default::default()
+    };
+    if let Some(rec) = &recorder {
+        let (r1, r2, r3) = (rec.clone(), rec.clone(), rec.clone());
+        opts.on_frame = Some(Box::new(move |t, c| r1.borrow_mut().frame(t, c)));
+        opts.on_impact = Some(Box::new(move |row| {
+            r2.borrow_mut().impact(row.t, row.id, row.energy_change)
+        }));
+        opts.on_chain_trace = Some(Box::new(move |id, s| r3.borrow_mut().chain_trace(id, s)));
+    }
+    let out = sim::run(&sc, opts);
+    // Close the recording whatever happened, so it is complete up to where the run got.
+    let closed = recorder.map(|rec| {
+        Rc::try_unwrap(rec)
+            .map_err(|_| Error::Simulation("recorder still shared".into()))
+            .and_then(|r| r.into_inner().finish())
+    });
+    let out = out?;
+    if let Some(c) = closed {
+        c?;
+    }
+    if let Some(path) = &tracks_path {
+        write_csv(path, &out.tracks)?;
+    }
+    if let Some(path) = &impacts_path {
+        write_csv(path, &out.impacts)?;
+    }
+    if let Some(path) = &plot_path {
+        let t_end = out.summary.duration;
+        let mut per: Vec<(usize, Vec<(f64, f64)>)> = (0..n).map(|i| (i, Vec::new())).collect();
+        for row in out.tracks.iter().filter(|r| r.t >= t_end - TRAIL_SECONDS) {
+            per[row.id].1.push((row.x, row.y));
+        }
+        let dish = matches!(sc.plate.shape, scene::PlateShape::Dish);
+        let title = format!("tracks of the last {TRAIL_SECONDS} s (t = {t_end:.2} s)");
+        write_atomic(path, |tmp| {
+            plot::tracks(tmp, &per, sc.plate.radius, dish, &title)
+        })?;
+    }
+    let s = &out.summary;
+    print(
+        a.json,
+        serde_json::to_value(s).expect("summary serialises"),
+        || {
+            format!(
+                "{} spheres, {:.3} s simulated{} in {:.2} s wall ({:.2}x real time), fidelity {:?} \
+             (chain/map/restitution spheres: {:?})\n{} impacts, mean bounce height {:.4} m, \
+             horizontal speed mean {:.3} m/s, max {:.3} m/s; {} at rest, {} lost",
+                s.spheres,
+                s.duration,
+                if s.interrupted { " (interrupted)" } else { "" },
+                s.wall_seconds,
+                s.realtime_factor,
+                s.fidelity,
+                s.levels,
+                s.impacts,
+                s.mean_bounce_height,
+                s.mean_horizontal_speed,
+                s.max_horizontal_speed,
+                s.resting,
+                s.lost
+            )
+        },
+    );
     Ok(())
 }

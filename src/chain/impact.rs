@@ -192,6 +192,10 @@ pub struct ImpactRun {
     done: bool,
 }
 
+/// Steps between checks of the end criterion (an O(N) energy sum); the rebound height is
+/// measured from energy, so a later end changes nothing but the run's length.
+const END_CHECK_EVERY: u64 = 8;
+
 /// Most halvings of an automatic step.
 const MAX_HALVINGS: u32 = 11;
 
@@ -390,7 +394,7 @@ impl ImpactRun {
 
             // End: off the plate, rising, and the bottom can no longer reach the plate before
             // the apex, since its reach below the centre is bounded by the internal energy.
-            if !chain.in_contact && gap > 0.0 {
+            if !chain.in_contact && gap > 0.0 && self.steps.is_multiple_of(END_CHECK_EVERY) {
                 let yc = chain.centre_height();
                 let vc = chain.centre_velocity();
                 if yc > radius

@@ -69,13 +69,17 @@ pub struct Chain {
     delta: f64,
     ks: f64,
     /// Heights of the masses, bottom first [m].
-    pub y: Vec<f64>,
+    y: Vec<f64>,
     /// Velocities of the masses [m/s].
     pub v: Vec<f64>,
     /// Spring forces on each mass at the current positions [N] (no gravity, penalty, vapour).
     spring_force: Vec<f64>,
     /// Smallest spring stretch at the current positions [-].
     lambda_min: f64,
+    /// Sum of the heights at the last force evaluation [m] (the centre of mass, times N).
+    sum_y: f64,
+    /// sqrt(sum_j w_j^2) of `bottom_reach`, fixed by N.
+    reach_weight: f64,
     /// Time since the first touch [s].
     pub time: f64,
     /// Vapour overpressure [Pa].
@@ -118,6 +122,14 @@ impl Chain {
             v: vec![velocity; n],
             spring_force: vec![0.0; n],
             lambda_min: 1.0,
+            sum_y: 0.0,
+            reach_weight: {
+                let nf = n as f64;
+                (0..n - 1)
+                    .map(|j| ((nf - 1.0 - j as f64) / nf).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            },
             time: 0.0,
             pressure: 0.0,
             phase: if touching {
@@ -131,6 +143,11 @@ impl Chain {
         };
         chain.update_spring_forces()?;
         Ok(chain)
+    }
+
+    /// Heights of the masses, bottom first [m].
+    pub fn heights(&self) -> &[f64] {
+        &self.y
     }
 
     /// The parameters.
@@ -165,7 +182,7 @@ impl Chain {
 
     /// Centre-of-mass height [m].
     pub fn centre_height(&self) -> f64 {
-        self.y.iter().sum::<f64>() / self.y.len() as f64
+        self.sum_y / self.y.len() as f64
     }
 
     /// Centre-of-mass velocity [m/s].
@@ -227,15 +244,8 @@ impl Chain {
     /// delta sum_j w_j (lambda_j - 1) with w_j = (N-1-j)/N, Cauchy-Schwarz bounds it by
     /// delta sqrt(sum w_j^2) sqrt(2 e_int / (kappa delta)).
     pub fn bottom_reach(&self, e_int: f64) -> f64 {
-        let n = self.len() as f64;
-        let sum_w2: f64 = (0..self.len() - 1)
-            .map(|j| {
-                let w = (n - 1.0 - j as f64) / n;
-                w * w
-            })
-            .sum();
         self.delta
-            * sum_w2.sqrt()
+            * self.reach_weight
             * (2.0 * e_int.max(0.0) / (self.params.kappa * self.delta)).sqrt()
     }
 
@@ -250,19 +260,38 @@ impl Chain {
     }
 
     fn update_spring_forces(&mut self) -> Result<()> {
+        self.drift_and_update_forces(0.0)
+    }
+
+    /// Moves every mass by `h` times its velocity and evaluates the spring forces at the new
+    /// positions, in one pass: spring i pulls mass i up and mass i+1 down by its tension, so
+    /// mass i feels t_i - t_{i-1}.
+    fn drift_and_update_forces(&mut self, h: f64) -> Result<()> {
         let kappa = self.params.kappa;
         let inv_delta = 1.0 / self.delta;
-        let f = &mut self.spring_force;
-        f.iter_mut().for_each(|x| *x = 0.0);
         let mut lambda_min = f64::INFINITY;
-        for i in 0..self.y.len() - 1 {
-            let l = (self.y[i + 1] - self.y[i]) * inv_delta;
+        self.y[0] += h * self.v[0];
+        let mut below = self.y[0];
+        let mut sum_y = below;
+        let mut prev_tension = 0.0;
+        let n = self.y.len();
+        for ((y, v), f) in self.y[1..]
+            .iter_mut()
+            .zip(&self.v[1..])
+            .zip(&mut self.spring_force[..n - 1])
+        {
+            *y += h * v;
+            let l = (*y - below) * inv_delta;
+            below = *y;
+            sum_y += *y;
             lambda_min = lambda_min.min(l);
-            // Tension positive: pulls mass i up and mass i+1 down.
-            let tension = kappa * (l - 1.0 / (l * l));
-            f[i] += tension;
-            f[i + 1] -= tension;
+            let inv = 1.0 / l;
+            let tension = kappa * (l - inv * inv);
+            *f = tension - prev_tension;
+            prev_tension = tension;
         }
+        self.spring_force[n - 1] = -prev_tension;
+        self.sum_y = sum_y;
         self.lambda_min = lambda_min;
         if lambda_min.is_nan() || lambda_min <= 0.0 || lambda_min.is_infinite() {
             return Err(Error::Simulation(format!(
@@ -402,11 +431,8 @@ impl Chain {
         let v_drift = self.implicit_drift_velocity(h, self.y[0], v_half);
         plate_impulse += m * (v_drift - v_half);
         self.v[0] = v_drift;
-        for (y, v) in self.y.iter_mut().zip(&self.v) {
-            *y += h * v;
-        }
         self.time += h;
-        self.update_spring_forces()?;
+        self.drift_and_update_forces(h)?;
 
         // Second kick.
         let area_end = self.contact_area();

@@ -1,5 +1,6 @@
-//! Tables, figures and sound.
+//! Tables, figures, sound and rerun recordings.
 
 pub mod audio;
 pub mod plot;
+pub mod recording;
 pub mod table;

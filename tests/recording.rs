@@ -1,0 +1,192 @@
+//! Rerun recordings: written through the public API, then checked by the rerun CLI
+//! (`rerun rrd verify`), found through `LEIDENFROST_RERUN` or on `PATH`.
+
+use leidenfrost::output::recording::{PlateView, Recorder};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// How to get the rerun CLI, for the failure message.
+const INSTALL_HINT: &str = "install the rerun CLI, e.g. `python3 -m pip install --no-deps \
+     --target \"$HOME/.cache/leidenfrost-rerun\" rerun-sdk==0.36.3` and set \
+     LEIDENFROST_RERUN=\"$HOME/.cache/leidenfrost-rerun/rerun_sdk/rerun_cli/rerun\" \
+     (.ci/run does both), or put `rerun` 0.36 on PATH";
+
+/// A fresh, empty directory for test `name`.
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "leidenfrost-recording-{name}-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temporary directory created");
+    dir
+}
+
+/// The names of the files in `dir`.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .expect("directory readable")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+const RADII: [f64; 3] = [0.005, 0.006, 0.0045];
+
+fn flat_plate() -> PlateView {
+    PlateView {
+        dish_radius_of_curvature: None,
+        radius: 0.1,
+        rim_height: 0.01,
+        hot: true,
+    }
+}
+
+fn dish_plate() -> PlateView {
+    PlateView {
+        dish_radius_of_curvature: Some(0.8),
+        radius: 0.12,
+        rim_height: 0.0,
+        hot: false,
+    }
+}
+
+/// Records 3 spheres bouncing for 50 frames, with a few impacts and a chain trace.
+fn record(path: &Path, plate: &PlateView) {
+    let mut rec = Recorder::create(path, plate, &RADII, 0.42).expect("recorder created");
+    let dt = 1.0 / 120.0;
+    for frame in 0..50 {
+        let t = frame as f64 * dt;
+        let centres: Vec<[f64; 3]> = RADII
+            .iter()
+            .enumerate()
+            .map(|(id, r)| {
+                let phase = t * (3.0 + id as f64) + id as f64;
+                let bounce = (t * 8.0 + id as f64).sin().abs();
+                [0.03 * phase.cos(), 0.03 * phase.sin(), r + 0.02 * bounce]
+            })
+            .collect();
+        rec.frame(t, &centres).expect("frame recorded");
+        if frame % 15 == 7 {
+            for id in 0..RADII.len() {
+                rec.impact(t, id, (id as f64 - 1.0) * 3e-6)
+                    .expect("impact recorded");
+            }
+        }
+    }
+    let samples: Vec<(f64, f64, f64)> = (0..400)
+        .map(|i| {
+            let t = 0.1 + i as f64 * 1e-5;
+            let s = (i as f64 * 0.05).sin();
+            (t, 20e-6 * s, 5e3 * (1.0 - s))
+        })
+        .collect();
+    rec.chain_trace(1, &samples).expect("chain trace recorded");
+    rec.finish().expect("recording finished");
+}
+
+/// The rerun CLI: `LEIDENFROST_RERUN`, else `rerun` on PATH; fails the test if there is none.
+fn rerun_cli() -> PathBuf {
+    if let Some(cli) = std::env::var_os("LEIDENFROST_RERUN").filter(|v| !v.is_empty()) {
+        let cli = PathBuf::from(cli);
+        assert!(
+            cli.is_file(),
+            "LEIDENFROST_RERUN={} is not a file; {INSTALL_HINT}",
+            cli.display()
+        );
+        return cli;
+    }
+    let on_path = Command::new("rerun")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        on_path,
+        "the rerun CLI is needed to verify recordings: LEIDENFROST_RERUN is not set and \
+         `rerun` is not on PATH; {INSTALL_HINT}"
+    );
+    PathBuf::from("rerun")
+}
+
+/// Runs `rerun rrd verify` on `path` and fails with its output unless it accepts the file.
+fn verify(path: &Path) {
+    let cli = rerun_cli();
+    let out = Command::new(&cli)
+        .args(["rrd", "verify"])
+        .arg(path)
+        .output()
+        .unwrap_or_else(|e| panic!("running {} failed: {e}; {INSTALL_HINT}", cli.display()));
+    assert!(
+        out.status.success(),
+        "`{} rrd verify {}` rejected the recording ({}):\n{}\n{}",
+        cli.display(),
+        path.display(),
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn flat_plate_recording_verifies() {
+    let dir = temp_dir("flat");
+    let path = dir.join("run.rrd");
+    record(&path, &flat_plate());
+    let len = std::fs::metadata(&path).expect("recording exists").len();
+    assert!(len > 0, "recording is empty");
+    verify(&path);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn dish_recording_verifies() {
+    let dir = temp_dir("dish");
+    let path = dir.join("run.rrd");
+    record(&path, &dish_plate());
+    assert!(std::fs::metadata(&path).expect("recording exists").len() > 0);
+    verify(&path);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn finish_leaves_no_temporary_file() {
+    let dir = temp_dir("finish");
+    let path = dir.join("run.rrd");
+    record(&path, &flat_plate());
+    assert_eq!(listing(&dir), ["run.rrd"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn unfinished_recording_leaves_nothing() {
+    let dir = temp_dir("unfinished");
+    let path = dir.join("run.rrd");
+    {
+        let mut rec = Recorder::create(&path, &flat_plate(), &RADII, 0.42).expect("created");
+        rec.frame(0.0, &[[0.0, 0.0, 0.01]; 3])
+            .expect("frame recorded");
+        assert!(!path.exists(), "no file at the target path before finish");
+    }
+    assert!(listing(&dir).is_empty(), "left behind: {:?}", listing(&dir));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_input_is_rejected() {
+    let dir = temp_dir("bad");
+    let path = dir.join("run.rrd");
+    let mut rec = Recorder::create(&path, &flat_plate(), &RADII, 0.42).expect("created");
+    assert!(rec.frame(0.0, &[[0.0, 0.0, 0.01]; 2]).is_err());
+    assert!(rec.impact(0.0, 3, 1e-6).is_err());
+    assert!(rec.chain_trace(7, &[(0.0, 0.0, 0.0)]).is_err());
+    drop(rec);
+    let dish_too_deep = PlateView {
+        dish_radius_of_curvature: Some(0.05),
+        ..dish_plate()
+    };
+    assert!(Recorder::create(&path, &dish_too_deep, &RADII, 0.42).is_err());
+    assert!(Recorder::create(&path, &flat_plate(), &[0.0], 0.42).is_err());
+    assert!(listing(&dir).is_empty());
+    std::fs::remove_dir_all(&dir).ok();
+}
