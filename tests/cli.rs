@@ -201,3 +201,84 @@ fn bounce_output_feeds_analyze_and_bad_contact_files_name_the_line() {
         assert!(err.contains(needle), "{text:?}: {err}");
     }
 }
+
+#[test]
+fn run_writes_its_outputs_and_refuses_bad_scenes() {
+    let scene = temp("mini.toml");
+    std::fs::write(
+        &scene,
+        "duration = 0.5\nfidelity = \"chain\"\n[plate]\nradius = 0.1\nrim_height = 0.1\n\
+         [output]\ntrace_spheres = [0]\n[[spheres]]\nposition = [0.0, 0.0, 0.02]\n\
+         [[spheres]]\nposition = [0.04, 0.0, 0.03]\n",
+    )
+    .unwrap();
+    let (tracks, impacts, rrd, png) = (
+        temp("t.csv"),
+        temp("i.csv"),
+        temp("run.rrd"),
+        temp("tracks.png"),
+    );
+    let v = json(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--json",
+        "--tracks",
+        tracks.to_str().unwrap(),
+        "--impacts",
+        impacts.to_str().unwrap(),
+        "--rrd",
+        rrd.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    for key in [
+        "spheres",
+        "duration",
+        "impacts",
+        "mean_bounce_height",
+        "mean_horizontal_speed",
+        "max_horizontal_speed",
+        "fidelity",
+        "wall_seconds",
+        "realtime_factor",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["spheres"], 2);
+    let t = std::fs::read_to_string(&tracks).unwrap();
+    assert!(t.starts_with("t,id,x,y,z,vx,vy,vz"));
+    let i = std::fs::read_to_string(&impacts).unwrap();
+    assert!(i.starts_with("t,id,v_in,v_out,energy_change,contact_time,mass"));
+    assert!(i.lines().count() > 3);
+    assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 1000);
+
+    let bad = temp("bad.toml");
+    for (text, needle) in [
+        (
+            "duration = 1.0\n[plate]\nradius = 0.1\ncolour = 3\n",
+            "line 4",
+        ),
+        (
+            "[plate]\nradius = -1.0\n[[spheres]]\nposition = [0.0, 0.0, 0.01]\n",
+            "plate.radius",
+        ),
+        (
+            "dimensions = 4\n[[spheres]]\nposition = [0.0, 0.0, 0.01]\n",
+            "dimensions",
+        ),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let never = temp("never.csv");
+        let out = run(&[
+            "run",
+            bad.to_str().unwrap(),
+            "--tracks",
+            never.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{text}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{text}: {err}");
+        assert!(!never.exists());
+    }
+}

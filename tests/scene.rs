@@ -88,7 +88,7 @@ fn bundled_scenes_say_what_they_describe() {
     }
 
     for (name, hot, height, duration) in [
-        ("fig1d_cold.toml", false, 0.06, 3.0),
+        ("fig1d_cold.toml", false, 0.06, 6.0),
         ("fig1e_hot.toml", true, 0.06, 5.0),
         ("fig1f_climb.toml", true, 0.002, 5.0),
     ] {
@@ -226,7 +226,7 @@ fn defaults_are_the_documented_ones() {
     assert_eq!(scene.model.stepper, Stepper::Implicit);
     assert_eq!(scene.model.dt, None);
     assert_eq!(scene.model.restitution, 0.92);
-    assert_eq!(scene.model.map_points, 48);
+    assert_eq!(scene.model.map_points, 200);
     assert_eq!(scene.model.map_speed_range, [0.02, 3.0]);
     assert_eq!(scene.kicks.fraction, 0.2);
     assert_eq!(scene.kicks.retention, 0.8);

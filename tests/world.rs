@@ -114,8 +114,7 @@ velocity = [-1.0, 0.0, 0.0]
     let at = |t: f64, id: usize| {
         *out.tracks
             .iter()
-            .filter(|r| r.id == id && r.t >= t - 1e-9)
-            .next()
+            .find(|r| r.id == id && r.t >= t - 1e-9)
             .unwrap()
     };
     let t_end = out.tracks.last().unwrap().t;

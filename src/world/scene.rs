@@ -319,7 +319,7 @@ impl Default for Model {
             dt: None,
             accuracy: DEFAULT_ACCURACY,
             restitution: 0.92,
-            map_points: 48,
+            map_points: 200,
             map_speed_range: [0.02, 3.0],
         }
     }

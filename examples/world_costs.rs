@@ -1,0 +1,101 @@
+//! The world's cost and the fidelity levels' differences, measured by the tool's own timing.
+//!
+//! `cargo run --release --example world_costs` prints, as Markdown tables:
+//! - wall time per simulated second against sphere count (10, 100, 1000) for `map` and `chain`;
+//! - `fig1a.toml` (20 s) at each fidelity: mean bounce height and horizontal speed against
+//!   `chain`, and the real-time factor;
+//! - `crowd.toml` at `map`: the real-time factor.
+
+use leidenfrost::world::scene::{Fidelity, load_scene, parse_scene};
+use leidenfrost::world::sim::{RunOptions, run};
+
+fn main() -> leidenfrost::Result<()> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+    let args: Vec<String> = std::env::args().collect();
+    let sim_seconds: f64 = args.get(1).map_or(1.0, |s| s.parse().expect("seconds"));
+
+    println!(
+        "| spheres | fidelity | simulated [s] | wall [s] | wall per simulated second [s] | impacts |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for n in [10usize, 100, 1000] {
+        // A square plate with ~5 cm of room per sphere, walled in.
+        let half = 0.025 * (n as f64).sqrt() + 0.03;
+        let text = format!(
+            "duration = {sim_seconds}\nseed = 1\n[plate]\nradius = {half}\nrim_height = 0.1\n\
+             [spawn]\ncount = {n}\nregion = [{lo}, {hi}, {lo}, {hi}]\ndrop_height = [0.01, 0.04]\n",
+            lo = -half + 0.01,
+            hi = half - 0.01
+        );
+        let scene = parse_scene(&text, "scaling")?;
+        for fidelity in [Fidelity::Map, Fidelity::Chain] {
+            let out = run(
+                &scene,
+                RunOptions {
+                    fidelity: Some(fidelity),
+                    ..Default::default()
+                },
+            )?;
+            let s = out.summary;
+            println!(
+                "| {n} | {} | {:.1} | {:.2} | {:.3} | {} |",
+                fidelity.name(),
+                s.duration,
+                s.wall_seconds,
+                s.wall_seconds / s.duration,
+                s.impacts
+            );
+        }
+    }
+
+    let fig1a = load_scene(std::path::Path::new(&format!("{dir}/fig1a.toml")))?;
+    println!();
+    println!(
+        "| fidelity | mean bounce height [m] | vs chain | mean horizontal speed [m/s] | vs chain | max horizontal speed [m/s] | impacts | real-time factor |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let mut reference = None;
+    for fidelity in [
+        Fidelity::Chain,
+        Fidelity::Map,
+        Fidelity::Restitution,
+        Fidelity::Auto,
+    ] {
+        let s = run(
+            &fig1a,
+            RunOptions {
+                fidelity: Some(fidelity),
+                ..Default::default()
+            },
+        )?
+        .summary;
+        let (h0, v0) = *reference.get_or_insert((s.mean_bounce_height, s.mean_horizontal_speed));
+        println!(
+            "| {} | {:.4} | {:+.1} % | {:.3} | {:+.1} % | {:.3} | {} | {:.1} |",
+            fidelity.name(),
+            s.mean_bounce_height,
+            100.0 * (s.mean_bounce_height / h0 - 1.0),
+            s.mean_horizontal_speed,
+            100.0 * (s.mean_horizontal_speed / v0 - 1.0),
+            s.max_horizontal_speed,
+            s.impacts,
+            s.realtime_factor
+        );
+    }
+
+    let crowd = load_scene(std::path::Path::new(&format!("{dir}/crowd.toml")))?;
+    let s = run(&crowd, RunOptions::default())?.summary;
+    println!();
+    println!(
+        "crowd.toml: {} spheres at {} for {:.1} s: {:.2} s wall, real-time factor {:.2}, {} impacts, mean bounce height {:.4} m, mean horizontal speed {:.3} m/s",
+        s.spheres,
+        s.fidelity.name(),
+        s.duration,
+        s.wall_seconds,
+        s.realtime_factor,
+        s.impacts,
+        s.mean_bounce_height,
+        s.mean_horizontal_speed
+    );
+    Ok(())
+}
