@@ -247,6 +247,13 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
     } else {
         LockedAxes::empty()
     };
+    // The plate is a fixed collider in a group the spheres do not collide with: rapier never
+    // forms a sphere-plate pair, the coupling owns those.
+    const SPHERES: Group = Group::GROUP_1;
+    const PLATE: Group = Group::GROUP_2;
+    let plate_groups = InteractionGroups::new(PLATE, Group::NONE, InteractionTestMode::And);
+    let sphere_groups = InteractionGroups::new(SPHERES, SPHERES, InteractionTestMode::And);
+    world.insert_collider(plate_collider(&plate)?.collision_groups(plate_groups), None);
     let mut spheres: Vec<Sphere> = Vec::with_capacity(n);
     for (id, s) in specs.iter().enumerate() {
         let (x, y) = (s.position[0], s.position[1]);
@@ -264,7 +271,8 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
         let collider = ColliderBuilder::ball(r as f32)
             .mass(mass as f32)
             .restitution(scene.contact.restitution as f32)
-            .friction(scene.contact.friction as f32);
+            .friction(scene.contact.friction as f32)
+            .collision_groups(sphere_groups);
         let (handle, _) = world.insert(body, collider);
         let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
         rng.set_stream(id as u64);
@@ -605,6 +613,40 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
         tracks,
         impacts,
     })
+}
+
+/// The plate as a rapier collider: a 1 cm thick cuboid under a flat plate, a triangle mesh of
+/// the spherical cap for a dish.
+fn plate_collider(plate: &PlateGeometry) -> Result<ColliderBuilder> {
+    let half = plate.radius as f32;
+    match plate.curvature_radius {
+        None => {
+            Ok(ColliderBuilder::cuboid(half, half, 0.005)
+                .translation(Vector::new(0.0, 0.0, -0.005)))
+        }
+        Some(_) => {
+            let k = 48usize;
+            let mut vertices = Vec::with_capacity((k + 1) * (k + 1));
+            for i in 0..=k {
+                for j in 0..=k {
+                    let x = -plate.radius + 2.0 * plate.radius * i as f64 / k as f64;
+                    let y = -plate.radius + 2.0 * plate.radius * j as f64 / k as f64;
+                    let z = plate.surface_height(x, y);
+                    vertices.push(Vector::new(x as f32, y as f32, z as f32));
+                }
+            }
+            let at = |i: usize, j: usize| (i * (k + 1) + j) as u32;
+            let mut indices = Vec::with_capacity(2 * k * k);
+            for i in 0..k {
+                for j in 0..k {
+                    indices.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    indices.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+            ColliderBuilder::trimesh(vertices, indices)
+                .map_err(|e| Error::Simulation(format!("the dish mesh: {e:?}")))
+        }
+    }
 }
 
 /// Time in [0, dt] at which g0 + vn0 s + an s^2 / 2 first reaches zero (gap g0 > 0 closing).
