@@ -282,3 +282,51 @@ fn run_writes_its_outputs_and_refuses_bad_scenes() {
         assert!(!never.exists());
     }
 }
+
+#[test]
+fn ctrl_c_ends_the_run_with_a_complete_recording() {
+    let rrd = temp("interrupted.rrd");
+    let tracks = temp("interrupted.csv");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
+    let child = Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
+        .args([
+            "run",
+            scene,
+            "--no-scene-outputs",
+            "--json",
+            "--duration",
+            "1000",
+        ])
+        .args([
+            "--rrd",
+            rrd.to_str().unwrap(),
+            "--tracks",
+            tracks.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "exit {:?}", out.status);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["interrupted"], true);
+    assert!(v["duration"].as_f64().unwrap() < 1000.0);
+    assert!(std::fs::read_to_string(&tracks).unwrap().lines().count() > 10);
+    let rerun = std::env::var("LEIDENFROST_RERUN").unwrap_or_else(|_| "rerun".into());
+    let verify = Command::new(&rerun)
+        .args(["rrd", "verify", rrd.to_str().unwrap()])
+        .env("CI", "true")
+        .output()
+        .unwrap_or_else(|e| panic!("{rerun}: {e}; .ci/run installs the rerun CLI"));
+    assert!(
+        verify.status.success(),
+        "{}",
+        String::from_utf8_lossy(&verify.stderr)
+    );
+}
