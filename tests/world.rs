@@ -223,3 +223,77 @@ fn response_map_is_cached_and_rebuilt_when_a_parameter_changes() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_resting_sphere_slides_against_friction_and_stops() {
+    let out = run_text(
+        r#"
+duration = 1.0
+fidelity = "chain"
+[plate]
+radius = 0.2
+hot = false
+[contact]
+friction = 0.3
+[[spheres]]
+position = [0.0, 0.0, 0.0]
+velocity = [0.3, 0.0, 0.0]
+"#,
+        1,
+    );
+    let last = out.tracks.last().unwrap();
+    assert_eq!(out.summary.resting, 1);
+    assert_eq!((last.vx, last.vz), (0.0, 0.0), "stopped");
+    // Friction mu g = 2.94 m/s^2 stops 0.3 m/s within 15 mm (less after the impacts' losses).
+    assert!(last.x > 0.005 && last.x < 0.016, "slid {} m", last.x);
+}
+
+#[test]
+fn a_sphere_dropped_on_a_resting_one_does_not_sink_into_it() {
+    let d = ChainParams::default().sphere.diameter;
+    let out = run_text(
+        &format!(
+            r#"
+duration = 0.6
+fidelity = "map"
+[plate]
+radius = 0.2
+hot = false
+[[spheres]]
+position = [0.0, 0.0, 0.0]
+[[spheres]]
+position = [0.002, 0.0, {}]
+"#,
+            d + 0.01
+        ),
+        1,
+    );
+    let mut closest = f64::INFINITY;
+    for pair in out.tracks.chunks(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        let dist = ((a.x - b.x).powi(2) + (a.y - b.y).powi(2) + (a.z - b.z).powi(2)).sqrt();
+        closest = closest.min(dist);
+    }
+    assert!(
+        closest > 0.95 * d,
+        "centres came within {closest} m (diameter {d} m)"
+    );
+}
+
+#[test]
+fn a_sphere_that_flies_over_the_rim_is_lost() {
+    let out = run_text(
+        r#"
+duration = 2.0
+fidelity = "restitution"
+[plate]
+radius = 0.05
+rim_height = 0.005
+[[spheres]]
+position = [0.0, 0.0, 0.02]
+velocity = [0.5, 0.0, 1.0]
+"#,
+        1,
+    );
+    assert_eq!(out.summary.lost, 1, "{:?}", out.summary);
+}

@@ -74,6 +74,8 @@ pub struct Chain {
     pub v: Vec<f64>,
     /// Spring forces on each mass at the current positions [N] (no gravity, penalty, vapour).
     spring_force: Vec<f64>,
+    /// Tension of each spring at the current positions [N] (scratch for the forces).
+    tension: Vec<f64>,
     /// Smallest spring stretch at the current positions [-].
     lambda_min: f64,
     /// Sum of the heights at the last force evaluation [m] (the centre of mass, times N).
@@ -121,6 +123,7 @@ impl Chain {
             y,
             v: vec![velocity; n],
             spring_force: vec![0.0; n],
+            tension: vec![0.0; n - 1],
             lambda_min: 1.0,
             sum_y: 0.0,
             reach_weight: {
@@ -264,36 +267,44 @@ impl Chain {
     }
 
     /// Moves every mass by `h` times its velocity and evaluates the spring forces at the new
-    /// positions, in one pass: spring i pulls mass i up and mass i+1 down by its tension, so
-    /// mass i feels t_i - t_{i-1}.
+    /// positions. Spring i pulls mass i up and mass i+1 down by its tension, so mass i feels
+    /// t_i - t_{i-1}. Written as independent passes without loop-carried dependencies so the
+    /// compiler vectorises them (the division above all): this is most of an impact's cost.
     fn drift_and_update_forces(&mut self, h: f64) -> Result<()> {
         let kappa = self.params.kappa;
         let inv_delta = 1.0 / self.delta;
-        let mut lambda_min = f64::INFINITY;
-        self.y[0] += h * self.v[0];
-        let mut below = self.y[0];
-        let mut sum_y = below;
-        let mut prev_tension = 0.0;
-        let n = self.y.len();
-        for ((y, v), f) in self.y[1..]
-            .iter_mut()
-            .zip(&self.v[1..])
-            .zip(&mut self.spring_force[..n - 1])
-        {
+        for (y, v) in self.y.iter_mut().zip(&self.v) {
             *y += h * v;
-            let l = (*y - below) * inv_delta;
-            below = *y;
-            sum_y += *y;
-            lambda_min = lambda_min.min(l);
-            let inv = 1.0 / l;
-            let tension = kappa * (l - inv * inv);
-            *f = tension - prev_tension;
-            prev_tension = tension;
         }
-        self.spring_force[n - 1] = -prev_tension;
-        self.sum_y = sum_y;
+        for (t, w) in self.tension.iter_mut().zip(self.y.windows(2)) {
+            let l = (w[1] - w[0]) * inv_delta;
+            let inv = 1.0 / l;
+            *t = kappa * (l - inv * inv);
+        }
+        let n = self.y.len();
+        self.spring_force[0] = self.tension[0];
+        for (f, t) in self.spring_force[1..n - 1]
+            .iter_mut()
+            .zip(self.tension.windows(2))
+        {
+            *f = t[1] - t[0];
+        }
+        self.spring_force[n - 1] = -self.tension[n - 2];
+        // Four accumulators break the add and min latency chains.
+        let (mut sum, mut gap_min) = ([0.0f64; 4], [f64::INFINITY; 4]);
+        for (k, w) in self.y.windows(2).enumerate() {
+            let lane = k & 3;
+            sum[lane] += w[1];
+            gap_min[lane] = gap_min[lane].min(w[1] - w[0]);
+        }
+        self.sum_y = self.y[0] + (sum[0] + sum[1]) + (sum[2] + sum[3]);
+        let lambda_min = gap_min[0].min(gap_min[1]).min(gap_min[2].min(gap_min[3])) * inv_delta;
         self.lambda_min = lambda_min;
-        if lambda_min.is_nan() || lambda_min <= 0.0 || lambda_min.is_infinite() {
+        if lambda_min.is_nan()
+            || lambda_min <= 0.0
+            || lambda_min.is_infinite()
+            || !self.sum_y.is_finite()
+        {
             return Err(Error::Simulation(format!(
                 "the chain folded through itself at t = {:.6e} s (smallest stretch {lambda_min:.3e}); \
                  the time step is too large for this impact",
@@ -421,8 +432,10 @@ impl Chain {
         // First kick.
         let pen = self.explicit_penalty(self.y[0], self.v[0]);
         plate_impulse += pen * half;
+        // Multiplications only: this loop and the force loop are the whole cost of an impact.
+        let (kick_per_force, kick_gravity) = (half / m, half * g);
         for (v, f) in self.v.iter_mut().zip(&self.spring_force) {
-            *v += half * (f / m - g);
+            *v += kick_per_force * f - kick_gravity;
         }
         self.v[0] += (half * pen + j1 * area_start) / m;
 
@@ -441,7 +454,7 @@ impl Chain {
         let pen = self.explicit_penalty(self.y[0], self.v[0]);
         plate_impulse += pen * half + j2 * area_end;
         for (v, f) in self.v.iter_mut().zip(&self.spring_force) {
-            *v += half * (f / m - g);
+            *v += kick_per_force * f - kick_gravity;
         }
         self.v[0] += (half * pen + j2 * area_end) / m;
         Ok(plate_impulse)

@@ -56,6 +56,12 @@ impl PlateGeometry {
                 let proj = plane.project_point(&Pose::IDENTITY, p, false);
                 (to_f64(proj.point), [0.0, 0.0, 1.0])
             }
+            Some(rc) if c[2] > 0.5 * rc => {
+                // Far above the cap (no contact possible): the nearest point of the whole Ball
+                // would be on its upper half, so measure down to the cap instead.
+                let z = self.surface_height(c[0], c[1]);
+                return (c[2] - z - r, [0.0, 0.0, 1.0]);
+            }
             Some(rc) => {
                 let bowl = Ball::new(rc as f32);
                 let at = Pose::from_translation(Vector::new(0.0, 0.0, rc as f32));
@@ -87,6 +93,15 @@ impl PlateGeometry {
         match self.curvature_radius {
             None => c[0].abs() <= self.radius && c[1].abs() <= self.radius,
             Some(_) => c[0] * c[0] + c[1] * c[1] <= self.radius * self.radius,
+        }
+    }
+
+    /// Whether a sphere of radius `r` at `c` is inside the rim wall (and below its top).
+    pub fn inside_wall(&self, c: [f64; 3], r: f64) -> bool {
+        let limit = self.radius - r + 1e-9;
+        match self.curvature_radius {
+            None => c[0].abs() <= limit && c[1].abs() <= limit,
+            Some(_) => c[0] * c[0] + c[1] * c[1] <= limit * limit,
         }
     }
 

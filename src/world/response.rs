@@ -133,6 +133,12 @@ impl ResponseMap {
         Ok((map, false))
     }
 
+    /// Whether `speed` [m/s] lies within the tabulated range.
+    pub fn covers(&self, speed: f64) -> bool {
+        let (a, b) = (self.points[0], self.points[self.points.len() - 1]);
+        speed >= a.impact_speed && speed <= b.impact_speed
+    }
+
     /// Release speed [m/s] and contact time [s] for an impact at `speed` [m/s], interpolated
     /// linearly in log speed; below the table the release scales with the lowest point's
     /// restitution, above it with the highest's.

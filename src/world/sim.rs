@@ -24,6 +24,9 @@ use std::time::Instant;
 /// Rebound height below which a sphere has come to rest on the plate [m].
 pub const REST_HEIGHT: f64 = 1e-4;
 
+/// Outward normal speed that lifts a resting sphere off the plate (a collision) [m/s].
+const WAKE_SPEED: f64 = 1e-3;
+
 /// Sampling interval of chain traces of recorded spheres [s].
 const TRACE_INTERVAL: f64 = 2e-5;
 
@@ -103,6 +106,9 @@ pub struct RunSummary {
     pub levels: [usize; 3],
     /// Whether the response map came from the disk cache (None if no map was needed).
     pub map_from_cache: Option<bool>,
+    /// Map impacts outside the tabulated speed range (extrapolated at the end point's
+    /// restitution and contact time; widen `model.map_speed_range` if not 0).
+    pub map_extrapolated: usize,
     /// Spheres at rest at the end.
     pub resting: usize,
     /// Spheres that left the plate over its edge and fell.
@@ -293,6 +299,7 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
     let mut steps: u64 = 0;
     let mut next_track = 0.0f64;
     let mut interrupted = false;
+    let mut map_extrapolated = 0usize;
     let mut hspeed_sum = 0.0;
     let mut hspeed_max: f64 = 0.0;
     let mut hspeed_count = 0usize;
@@ -301,6 +308,7 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
     let mut centres = vec![[0.0f64; 3]; n];
     let mut vels = vec![[0.0f64; 3]; n];
     let mut prev = vec![(f64::INFINITY, 0.0f64); n]; // (gap, normal velocity) at last step end
+    let mut prev_centres = vec![[0.0f64; 3]; n];
     read_state(&world, &spheres, &mut centres, &mut vels);
     for (i, s) in spheres.iter().enumerate() {
         let (gap, nrm) = plate.gap_and_normal(centres[i], r);
@@ -344,6 +352,7 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
             next_track += scene.output.track_interval;
         }
 
+        prev_centres.copy_from_slice(&centres);
         // Half kick of gravity, rapier's drift and collisions, half kick.
         kick(&mut world, &spheres, 0.5 * dt, a_grav);
         world.step();
@@ -359,12 +368,16 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
                 continue;
             }
             let (c, v) = (&mut centres[i], &mut vels[i]);
-            plate.rim_bounce(c, v, r, scene.contact.restitution);
+            // Only a sphere that was inside the wall can hit it; one that flew over stays out.
+            if plate.inside_wall(prev_centres[i], r) {
+                plate.rim_bounce(c, v, r, scene.contact.restitution);
+            }
             if !plate.covers(*c) {
                 s.resting = false;
                 s.contact = None;
                 if c[2] < -1.0 {
                     s.lost = true;
+                    world.bodies[s.handle].set_enabled(false);
                 }
                 continue;
             }
@@ -392,8 +405,11 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
                             Model::Chain(Box::new(ImpactRun::start(&cfg)?))
                         }
                         Level::Map => {
-                            let (release_speed, contact_time) =
-                                map.as_ref().expect("built when needed").response(speed);
+                            let m = map.as_ref().expect("built when needed");
+                            if !m.covers(speed) {
+                                map_extrapolated += 1;
+                            }
+                            let (release_speed, contact_time) = m.response(speed);
                             Model::Timed {
                                 contact_time,
                                 release_speed,
@@ -461,8 +477,21 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
             let vn = dot(v, nrm);
             let vt = [v[0] - vn * nrm[0], v[1] - vn * nrm[1], v[2] - vn * nrm[2]];
             if s.resting {
+                if vn > WAKE_SPEED {
+                    // Knocked off the plate by a collision: free again.
+                    s.resting = false;
+                    continue;
+                }
+                // Pinned to the plate along the normal; slides against Coulomb friction.
+                let speed = dot(vt, vt).sqrt();
+                let slowed = (speed - scene.contact.friction * g * dt).max(0.0);
+                let vt_rest = if speed > 0.0 {
+                    scale(vt, slowed / speed)
+                } else {
+                    vt
+                };
                 centres[i] = plate.place(c, r, 0.0);
-                vels[i] = [0.0; 3];
+                vels[i] = vt_rest;
                 continue;
             }
             let Some(contact) = s.contact.as_ref() else {
@@ -552,10 +581,12 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
                 f(i, &chain_trace)?;
             }
             impacts.push(row);
-            if release * release / (2.0 * g) < REST_HEIGHT {
+            // At rest once the rebound is below 0.1 mm, unless the hot plate is pumping it up.
+            let gaining = plate.hot && release >= contact.v_in;
+            if release * release / (2.0 * g) < REST_HEIGHT && !gaining {
                 s.resting = true;
                 centres[i] = plate.place(c, r, 0.0);
-                vels[i] = [0.0; 3];
+                vels[i] = vt_out;
             } else {
                 centres[i] = plate.place(c, r, gap.max(0.0));
                 vels[i] = add(vt_out, scale(nrm, vn_out));
@@ -603,6 +634,7 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
                 count(Level::Restitution),
             ],
             map_from_cache,
+            map_extrapolated,
             resting: spheres.iter().filter(|s| s.resting && !s.lost).count(),
             lost: spheres.iter().filter(|s| s.lost).count(),
             interrupted,
@@ -712,6 +744,13 @@ fn write_state(
 ) {
     for (i, s) in spheres.iter().enumerate() {
         let b = &mut world.bodies[s.handle];
+        // A sphere held by the plate (in contact or resting) does not give way to a free one:
+        // rapier treats it as infinitely heavy in their collision.
+        b.set_dominance_group(if s.contact.is_some() || s.resting {
+            1
+        } else {
+            0
+        });
         let y = if planar { 0.0 } else { c[i][1] };
         let vy = if planar { 0.0 } else { v[i][1] };
         b.set_translation(Vector::new(c[i][0] as f32, y as f32, c[i][2] as f32), true);
