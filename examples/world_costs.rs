@@ -48,12 +48,20 @@ fn main() -> leidenfrost::Result<()> {
         }
     }
 
-    let fig1a = load_scene(std::path::Path::new(&format!("{dir}/fig1a.toml")))?;
+    // Levels of detail on fig1a.toml: one 20 s run is a handful of chaotic trajectories, so the
+    // statistics are averaged over four seeds (the kicks' random streams).
+    let mut fig1a = load_scene(std::path::Path::new(&format!("{dir}/fig1a.toml")))?;
+    let seeds = [1u64, 2, 3, 4];
     println!();
     println!(
-        "| fidelity | mean bounce height [m] | vs chain | mean horizontal speed [m/s] | vs chain | max horizontal speed [m/s] | impacts | real-time factor |"
+        "fig1a.toml, {} s, mean over seeds {seeds:?} (spread: half the range over the seeds):",
+        fig1a.duration
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!();
+    println!(
+        "| fidelity | mean bounce height [m] | vs chain | mean horizontal speed [m/s] | vs chain | impacts per run | real-time factor |"
+    );
+    println!("|---|---|---|---|---|---|---|");
     let mut reference = None;
     for fidelity in [
         Fidelity::Chain,
@@ -61,25 +69,40 @@ fn main() -> leidenfrost::Result<()> {
         Fidelity::Restitution,
         Fidelity::Auto,
     ] {
-        let s = run(
-            &fig1a,
-            RunOptions {
-                fidelity: Some(fidelity),
-                ..Default::default()
-            },
-        )?
-        .summary;
-        let (h0, v0) = *reference.get_or_insert((s.mean_bounce_height, s.mean_horizontal_speed));
+        let mut runs = Vec::new();
+        for &seed in &seeds {
+            fig1a.seed = seed;
+            runs.push(
+                run(
+                    &fig1a,
+                    RunOptions {
+                        fidelity: Some(fidelity),
+                        ..Default::default()
+                    },
+                )?
+                .summary,
+            );
+        }
+        let stat = |f: &dyn Fn(&leidenfrost::world::sim::RunSummary) -> f64| {
+            let v: Vec<f64> = runs.iter().map(f).collect();
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(*x), b.max(*x))
+                });
+            (mean, 0.5 * (hi - lo))
+        };
+        let (h, dh) = stat(&|s| s.mean_bounce_height);
+        let (v, dv) = stat(&|s| s.mean_horizontal_speed);
+        let (n, _) = stat(&|s| s.impacts as f64);
+        let (rt, _) = stat(&|s| s.realtime_factor);
+        let (h0, v0) = *reference.get_or_insert((h, v));
         println!(
-            "| {} | {:.4} | {:+.1} % | {:.3} | {:+.1} % | {:.3} | {} | {:.1} |",
+            "| {} | {h:.4} +- {dh:.4} | {:+.1} % | {v:.3} +- {dv:.3} | {:+.1} % | {n:.0} | {rt:.1} |",
             fidelity.name(),
-            s.mean_bounce_height,
-            100.0 * (s.mean_bounce_height / h0 - 1.0),
-            s.mean_horizontal_speed,
-            100.0 * (s.mean_horizontal_speed / v0 - 1.0),
-            s.max_horizontal_speed,
-            s.impacts,
-            s.realtime_factor
+            100.0 * (h / h0 - 1.0),
+            100.0 * (v / v0 - 1.0),
         );
     }
 
