@@ -46,34 +46,34 @@ enum Command {
 #[derive(Args, Clone)]
 struct ModelArgs {
     /// Number of masses N in the chain [-].
-    #[arg(long = "n", default_value_t = 201)]
+    #[arg(long = "n", default_value_t = ChainParams::default().masses)]
     masses: usize,
     /// Neo-Hookean spring constant kappa [N].
-    #[arg(long, default_value_t = 0.6)]
+    #[arg(long, default_value_t = ChainParams::default().kappa)]
     kappa: f64,
     /// Pressure build-up rate alpha [Pa/s].
-    #[arg(long, default_value_t = 1.5e8)]
+    #[arg(long, default_value_t = ChainParams::default().build_rate)]
     alpha: f64,
     /// Pressure escape time tau [s].
-    #[arg(long, default_value_t = 5e-5)]
+    #[arg(long, default_value_t = ChainParams::default().escape_time)]
     tau: f64,
     /// Trap height l* [m].
-    #[arg(long, default_value_t = 50e-6)]
+    #[arg(long, default_value_t = ChainParams::default().trap_height)]
     trap_height: f64,
     /// Surface stiffness k_s as a multiple of kappa/delta [-].
-    #[arg(long, default_value_t = 1e5)]
+    #[arg(long, default_value_t = ChainParams::default().surface_stiffness_factor)]
     ks_factor: f64,
     /// Surface damping beta_s [N s/m].
-    #[arg(long, default_value_t = 500.0)]
+    #[arg(long, default_value_t = ChainParams::default().surface_damping)]
     beta_s: f64,
     /// Sphere diameter d [m].
-    #[arg(long, default_value_t = 1.49e-2)]
+    #[arg(long, default_value_t = ChainParams::default().sphere.diameter)]
     diameter: f64,
     /// Sphere mass M [kg].
-    #[arg(long, default_value_t = 1.75e-3)]
+    #[arg(long, default_value_t = ChainParams::default().sphere.mass)]
     mass: f64,
     /// Young's modulus Y [Pa] (enters Hertz's formulas only).
-    #[arg(long, default_value_t = 5.0e4)]
+    #[arg(long, default_value_t = ChainParams::default().sphere.youngs_modulus)]
     youngs_modulus: f64,
 }
 
