@@ -1,5 +1,7 @@
 //! The command line's contracts: JSON keys, exit code 2 on bad input, no partial files.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -318,12 +320,12 @@ fn ctrl_c_ends_the_run_with_a_complete_recording() {
     assert_eq!(v["interrupted"], true);
     assert!(v["duration"].as_f64().unwrap() < 1000.0);
     assert!(std::fs::read_to_string(&tracks).unwrap().lines().count() > 10);
-    let rerun = std::env::var("LEIDENFROST_RERUN").unwrap_or_else(|_| "rerun".into());
+    let rerun = common::rerun_cli();
     let verify = Command::new(&rerun)
         .args(["rrd", "verify", rrd.to_str().unwrap()])
         .env("CI", "true")
         .output()
-        .unwrap_or_else(|e| panic!("{rerun}: {e}; .ci/run installs the rerun CLI"));
+        .unwrap_or_else(|e| panic!("{}: {e}", rerun.display()));
     assert!(
         verify.status.success(),
         "{}",

@@ -1,15 +1,16 @@
 //! Rerun recordings: written through the public API, then checked by the rerun CLI
-//! (`rerun rrd verify`), found through `LEIDENFROST_RERUN` or on `PATH`.
+//! (`rerun rrd verify`): `LEIDENFROST_RERUN`, `rerun` on PATH, or installed by
+//! `.ci/install-rerun-cli` (see tests/common).
+
+mod common;
+use common::rerun_cli;
 
 use leidenfrost::output::recording::{PlateView, Recorder};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// How to get the rerun CLI, for the failure message.
-const INSTALL_HINT: &str = "install the rerun CLI, e.g. `python3 -m pip install --no-deps \
-     --target \"$HOME/.cache/leidenfrost-rerun\" rerun-sdk==0.36.3` and set \
-     LEIDENFROST_RERUN=\"$HOME/.cache/leidenfrost-rerun/rerun_sdk/rerun_cli/rerun\" \
-     (.ci/run does both), or put `rerun` 0.36 on PATH";
+/// How to get the rerun CLI, for failure messages.
+const INSTALL_HINT: &str = "`bash .ci/install-rerun-cli` installs it and prints its path";
 
 /// A fresh, empty directory for test `name`.
 fn temp_dir(name: &str) -> PathBuf {
@@ -84,29 +85,6 @@ fn record(path: &Path, plate: &PlateView) {
         .collect();
     rec.chain_trace(1, &samples).expect("chain trace recorded");
     rec.finish().expect("recording finished");
-}
-
-/// The rerun CLI: `LEIDENFROST_RERUN`, else `rerun` on PATH; fails the test if there is none.
-fn rerun_cli() -> PathBuf {
-    if let Some(cli) = std::env::var_os("LEIDENFROST_RERUN").filter(|v| !v.is_empty()) {
-        let cli = PathBuf::from(cli);
-        assert!(
-            cli.is_file(),
-            "LEIDENFROST_RERUN={} is not a file; {INSTALL_HINT}",
-            cli.display()
-        );
-        return cli;
-    }
-    let on_path = Command::new("rerun")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    assert!(
-        on_path,
-        "the rerun CLI is needed to verify recordings: LEIDENFROST_RERUN is not set and \
-         `rerun` is not on PATH; {INSTALL_HINT}"
-    );
-    PathBuf::from("rerun")
 }
 
 /// Runs `rerun rrd verify` on `path` and fails with its output unless it accepts the file.
