@@ -2,7 +2,7 @@
 //! (Supplementary Video 5, parts 2-4). The chain's internal vibration is forgotten in flight,
 //! as in the paper: each impact starts from an unstrained chain at the previous rebound height.
 
-use crate::chain::{ChainParams, ImpactConfig, run_impact};
+use crate::chain::{ChainParams, run_impact};
 use crate::error::{Error, Result, check_range};
 use crate::material::impact_speed;
 use crate::studies::Numerics;
@@ -210,15 +210,12 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
             break;
         }
         if let Some(iv) = cfg.trajectory_interval {
-            let apex_t = t_release + rise;
-            while next_sample < t_in {
-                let dt = next_sample - apex_t;
-                trajectory.push(TrajectoryRow {
-                    t: next_sample,
-                    height: height - 0.5 * g * dt * dt,
-                });
-                next_sample += iv;
-            }
+            let flight = Flight {
+                apex_time: t_release + rise,
+                apex: height,
+                g,
+            };
+            flight.sample(&mut trajectory, &mut next_sample, iv, t_in);
         }
 
         // The sphere as it is now, with this impact's vapour law.
@@ -232,11 +229,7 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
             params.trap_height = truncated_normal(&mut rng, base.trap_height, f.trap_height_spread);
             params.build_rate = truncated_normal(&mut rng, base.build_rate, f.build_rate_spread);
         }
-        let mut icfg = ImpactConfig::new(height, cfg.hot);
-        icfg.params = params;
-        icfg.stepper = cfg.numerics.stepper;
-        icfg.dt = cfg.numerics.dt;
-        icfg.accuracy = cfg.numerics.accuracy;
+        let mut icfg = cfg.numerics.impact_config(&params, height, cfg.hot);
         icfg.trace_interval = match (cfg.trajectory_interval, cfg.gap_interval) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
@@ -330,14 +323,12 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
             Stop::Duration(d) => d.min(apex_t + v / g),
             Stop::Bounces(_) => apex_t + v / g,
         };
-        while next_sample < end {
-            let dt = next_sample - apex_t;
-            trajectory.push(TrajectoryRow {
-                t: next_sample,
-                height: height - 0.5 * g * dt * dt,
-            });
-            next_sample += iv;
-        }
+        let flight = Flight {
+            apex_time: apex_t,
+            apex: height,
+            g,
+        };
+        flight.sample(&mut trajectory, &mut next_sample, iv, end);
     }
 
     let steady_height = (!came_to_rest && bounces.len() >= 10).then(|| {
@@ -390,6 +381,27 @@ fn resample(points: impl Iterator<Item = (f64, f64)>, interval: f64) -> Vec<f64>
         t = out.len() as f64 * interval;
     }
     out
+}
+
+/// A ballistic flight of the sphere's bottom: apex height [m] at apex time [s].
+struct Flight {
+    apex_time: f64,
+    apex: f64,
+    g: f64,
+}
+
+impl Flight {
+    /// Appends samples every `interval` [s] from `*next` until `end` [s], advancing `*next`.
+    fn sample(&self, out: &mut Vec<TrajectoryRow>, next: &mut f64, interval: f64, end: f64) {
+        while *next < end {
+            let dt = *next - self.apex_time;
+            out.push(TrajectoryRow {
+                t: *next,
+                height: self.apex - 0.5 * self.g * dt * dt,
+            });
+            *next += interval;
+        }
+    }
 }
 
 /// Mean and sample standard deviation (0 for fewer than two values).

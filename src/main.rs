@@ -1,7 +1,7 @@
 //! `leidenfrost`: the command line. Parses, calls the library, prints.
 
 use clap::{Args, Parser, Subcommand};
-use leidenfrost::chain::{ChainParams, DEFAULT_ACCURACY, ImpactConfig, Stepper, run_impact};
+use leidenfrost::chain::{ChainParams, DEFAULT_ACCURACY, Stepper, run_impact};
 use leidenfrost::error::{Error, Result};
 use leidenfrost::output::table::{write_atomic, write_csv};
 use leidenfrost::studies::{self, Numerics};
@@ -79,23 +79,24 @@ struct ModelArgs {
 
 impl ModelArgs {
     fn params(&self) -> Result<ChainParams> {
-        let d = ChainParams::default();
-        let p = ChainParams {
-            sphere: leidenfrost::material::Sphere {
-                diameter: self.diameter,
-                mass: self.mass,
-                youngs_modulus: self.youngs_modulus,
-                ..d.sphere
-            },
-            masses: self.masses,
+        // The scene's [model] table names the same parameters: one mapping to ChainParams.
+        let model = leidenfrost::world::scene::Model {
+            n: self.masses,
             kappa: self.kappa,
-            surface_stiffness_factor: self.ks_factor,
-            surface_damping: self.beta_s,
+            alpha: self.alpha,
+            tau: self.tau,
             trap_height: self.trap_height,
-            build_rate: self.alpha,
-            escape_time: self.tau,
-            ..d
+            ks_factor: self.ks_factor,
+            beta_s: self.beta_s,
+            ..Default::default()
         };
+        let sphere = leidenfrost::material::Sphere {
+            diameter: self.diameter,
+            mass: self.mass,
+            youngs_modulus: self.youngs_modulus,
+            ..Default::default()
+        };
+        let p = model.chain_params(&sphere);
         p.validate()?;
         Ok(p)
     }
@@ -447,12 +448,10 @@ fn print(json: bool, value: serde_json::Value, text: impl FnOnce() -> String) {
 }
 
 fn impact(a: ImpactArgs) -> Result<()> {
-    let mut cfg = ImpactConfig::new(a.height, !a.cold);
-    cfg.params = a.model.params()?;
-    let num = a.numerics.numerics();
-    cfg.stepper = num.stepper;
-    cfg.dt = num.dt;
-    cfg.accuracy = num.accuracy;
+    let mut cfg = a
+        .numerics
+        .numerics()
+        .impact_config(&a.model.params()?, a.height, !a.cold);
     let wants_trace = a.trace.is_some() || a.plot.is_some();
     if wants_trace {
         leidenfrost::error::check_range("trace_interval", a.trace_interval, 1e-9, 1.0)?;

@@ -18,6 +18,19 @@ pub struct Numerics {
     pub accuracy: f64,
 }
 
+impl Numerics {
+    /// An impact from `height` [m] with these numerics and `params`.
+    pub fn impact_config(&self, params: &ChainParams, height: f64, hot: bool) -> ImpactConfig {
+        ImpactConfig {
+            params: *params,
+            stepper: self.stepper,
+            dt: self.dt,
+            accuracy: self.accuracy,
+            ..ImpactConfig::new(height, hot)
+        }
+    }
+}
+
 impl Default for Numerics {
     fn default() -> Self {
         Numerics {
@@ -35,12 +48,7 @@ pub fn impact(
     height: f64,
     hot: bool,
 ) -> Result<ImpactResult> {
-    let mut cfg = ImpactConfig::new(height, hot);
-    cfg.params = *params;
-    cfg.stepper = num.stepper;
-    cfg.dt = num.dt;
-    cfg.accuracy = num.accuracy;
-    Ok(run_impact(&cfg)?.result)
+    Ok(run_impact(&num.impact_config(params, height, hot))?.result)
 }
 
 /// Runs independent impacts (parameters, drop height, hot?) in parallel, with a progress bar

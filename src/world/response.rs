@@ -1,7 +1,7 @@
 //! The response map: the chain's normal response tabulated over impact speed, built once in
 //! parallel and cached on disk under a key of every parameter that affects it.
 
-use crate::chain::{ChainParams, ImpactConfig, run_impact};
+use crate::chain::{ChainParams, run_impact};
 use crate::error::{Error, Result};
 use crate::studies::Numerics;
 use rayon::prelude::*;
@@ -85,12 +85,7 @@ impl ResponseMap {
         let out: Vec<MapPoint> = heights
             .par_iter()
             .map(|&h| {
-                let mut cfg = ImpactConfig::new(h, hot);
-                cfg.params = *params;
-                cfg.stepper = num.stepper;
-                cfg.dt = num.dt;
-                cfg.accuracy = num.accuracy;
-                let r = run_impact(&cfg)?.result;
+                let r = run_impact(&num.impact_config(params, h, hot))?.result;
                 pb.inc(1);
                 Ok(MapPoint {
                     impact_speed: r.impact_speed,

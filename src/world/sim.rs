@@ -8,7 +8,7 @@
 use super::plate::PlateGeometry;
 use super::response::{ResponseMap, cache_dir};
 use super::scene::{Fidelity, Scene};
-use crate::chain::{ChainParams, ImpactConfig, ImpactRun};
+use crate::chain::{ChainParams, ImpactRun};
 use crate::error::{Error, Result};
 use crate::studies::Numerics;
 use rand::SeedableRng;
@@ -310,10 +310,9 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
     let mut prev = vec![(f64::INFINITY, 0.0f64); n]; // (gap, normal velocity) at last step end
     let mut prev_centres = vec![[0.0f64; 3]; n];
     read_state(&world, &spheres, &mut centres, &mut vels);
-    for (i, s) in spheres.iter().enumerate() {
+    for i in 0..n {
         let (gap, nrm) = plate.gap_and_normal(centres[i], r);
         prev[i] = (gap, dot(vels[i], nrm));
-        let _ = s;
     }
     let a_grav = [0.0, 0.0, -g];
 
@@ -385,7 +384,6 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
                 continue;
             }
             let (gap, nrm) = plate.gap_and_normal(*c, r);
-            let vn = dot(*v, nrm);
             if gap < 0.0 {
                 let (g0, vn0) = prev[i];
                 let an = dot(a_grav, nrm);
@@ -396,11 +394,8 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
                     let start = t - dt + tau;
                     let model = match s.level {
                         Level::Chain => {
-                            let mut cfg = ImpactConfig::new(speed * speed / (2.0 * g), plate.hot);
-                            cfg.params = params;
-                            cfg.stepper = num.stepper;
-                            cfg.dt = num.dt;
-                            cfg.accuracy = num.accuracy;
+                            let mut cfg =
+                                num.impact_config(&params, speed * speed / (2.0 * g), plate.hot);
                             cfg.trace_interval = s.traced.then_some(TRACE_INTERVAL);
                             Model::Chain(Box::new(ImpactRun::start(&cfg)?))
                         }
@@ -428,7 +423,6 @@ pub fn run(scene: &Scene, mut opts: RunOptions) -> Result<RunOutput> {
                 } else {
                     // Pushed into the plate while moving away (a collision): put it back.
                     *c = plate.place(*c, r, 0.0);
-                    let _ = vn;
                 }
             }
         }
