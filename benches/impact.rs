@@ -19,8 +19,8 @@ fn hot_impact(c: &mut Criterion) {
         })
     });
     let mut reference = ImpactConfig::new(0.035, true);
-    reference.stepper = Stepper::Explicit;
-    reference.dt = Some(1e-8);
+    reference.numerics.stepper = Stepper::Explicit;
+    reference.numerics.dt = Some(1e-8);
     group.bench_function("reference_explicit_dt1e-8", |b| {
         b.iter(|| {
             run_impact(black_box(&reference))

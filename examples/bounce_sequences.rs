@@ -2,19 +2,15 @@
 //!
 //! `cargo run --release --example bounce_sequences [fig1def.png]`
 
-use leidenfrost::bounce::{BounceConfig, Stop, run_sequence};
+use leidenfrost::bounce::{Experiment, run_sequence};
 use leidenfrost::output::plot;
 
 fn main() -> leidenfrost::Result<()> {
     let mut series = Vec::new();
-    for (label, h, hot, n) in [
-        ("cold, 6 cm (Fig. 1d)", 0.06, false, 300),
-        ("hot, 6 cm (Fig. 1e)", 0.06, true, 100),
-        ("hot, 2 mm (Fig. 1f)", 0.002, true, 100),
-    ] {
-        let mut cfg = BounceConfig::new(h, hot);
-        cfg.stop = Stop::Bounces(n);
+    for experiment in Experiment::ALL {
+        let cfg = experiment.config();
         let seq = run_sequence(&cfg)?;
+        let label = experiment.label();
         println!(
             "{label}: {} bounces, steady height {:?} m, came to rest {}, {:.2} s wall",
             seq.bounces.len(),
@@ -22,7 +18,7 @@ fn main() -> leidenfrost::Result<()> {
             seq.came_to_rest,
             seq.wall_seconds,
         );
-        let heights: Vec<f64> = std::iter::once(h)
+        let heights: Vec<f64> = std::iter::once(cfg.drop_height)
             .chain(seq.bounces.iter().map(|b| b.rebound_height))
             .collect();
         series.push((label, heights));

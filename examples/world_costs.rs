@@ -7,7 +7,20 @@
 //! - `crowd.toml` at `map`: the real-time factor.
 
 use leidenfrost::world::scene::{Fidelity, load_scene, parse_scene};
-use leidenfrost::world::sim::{RunOptions, run};
+use leidenfrost::world::sim::{RunOptions, RunSummary, run};
+
+/// Runs `scene` at `fidelity` with the response maps cached in the system's temporary folder.
+fn measure(
+    scene: &leidenfrost::world::scene::Scene,
+    fidelity: Option<Fidelity>,
+) -> leidenfrost::Result<RunSummary> {
+    let opts = RunOptions {
+        fidelity,
+        cache_dir: Some(std::env::temp_dir().join("leidenfrost-example-cache")),
+        ..Default::default()
+    };
+    run(scene, &opts, &mut ())
+}
 
 fn main() -> leidenfrost::Result<()> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
@@ -29,14 +42,7 @@ fn main() -> leidenfrost::Result<()> {
         );
         let scene = parse_scene(&text, "scaling")?;
         for fidelity in [Fidelity::Map, Fidelity::Chain] {
-            let out = run(
-                &scene,
-                RunOptions {
-                    fidelity: Some(fidelity),
-                    ..Default::default()
-                },
-            )?;
-            let s = out.summary;
+            let s = measure(&scene, Some(fidelity))?;
             println!(
                 "| {n} | {} | {:.1} | {:.2} | {:.3} | {} |",
                 fidelity.name(),
@@ -72,18 +78,9 @@ fn main() -> leidenfrost::Result<()> {
         let mut runs = Vec::new();
         for &seed in &seeds {
             fig1a.seed = seed;
-            runs.push(
-                run(
-                    &fig1a,
-                    RunOptions {
-                        fidelity: Some(fidelity),
-                        ..Default::default()
-                    },
-                )?
-                .summary,
-            );
+            runs.push(measure(&fig1a, Some(fidelity))?);
         }
-        let stat = |f: &dyn Fn(&leidenfrost::world::sim::RunSummary) -> f64| {
+        let stat = |f: &dyn Fn(&RunSummary) -> f64| {
             let v: Vec<f64> = runs.iter().map(f).collect();
             let mean = v.iter().sum::<f64>() / v.len() as f64;
             let (lo, hi) = v
@@ -107,7 +104,7 @@ fn main() -> leidenfrost::Result<()> {
     }
 
     let crowd = load_scene(std::path::Path::new(&format!("{dir}/crowd.toml")))?;
-    let s = run(&crowd, RunOptions::default())?.summary;
+    let s = measure(&crowd, None)?;
     println!();
     println!(
         "crowd.toml: {} spheres at {} for {:.1} s: {:.2} s wall, real-time factor {:.2}, {} impacts, mean bounce height {:.4} m, mean horizontal speed {:.3} m/s",

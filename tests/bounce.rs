@@ -5,10 +5,12 @@ use leidenfrost::analysis::experiment as ex;
 use leidenfrost::analysis::spectrum;
 use leidenfrost::bounce::{BounceConfig, Fluctuations, Sequence, Stop, run_sequence};
 use leidenfrost::chain::ChainParams;
+use leidenfrost::chain::Numerics;
+use leidenfrost::grid::log_space;
 use leidenfrost::output::audio::{SAMPLE_RATE, screech_track};
-use leidenfrost::studies::{self, Numerics};
+use leidenfrost::studies::{self, AlphaPlan};
 
-const G: f64 = leidenfrost::material::G;
+const G: f64 = leidenfrost::material::STANDARD_GRAVITY;
 
 fn sequence(h: f64, hot: bool, bounces: usize) -> Sequence {
     let mut cfg = BounceConfig::new(h, hot);
@@ -49,7 +51,7 @@ fn hot_sequences_from_six_centimetres_and_two_millimetres_reach_the_sweep_equili
         "the low drop climbs"
     );
     assert!((h1 / h2 - 1.0).abs() < 0.03, "steady heights {h1} and {h2}");
-    let heights = studies::log_space(0.01, 0.08, 16).unwrap();
+    let heights = log_space(0.01, 0.08, 16).unwrap();
     let points = studies::sweep(&ChainParams::default(), &Numerics::default(), &heights).unwrap();
     let eq = studies::equilibrium_height(&points).expect("one crossing");
     for h in [h1, h2] {
@@ -99,7 +101,7 @@ fn fluctuations_are_seeded_reproducible_and_spread_the_injection() {
         cfg.stop = Stop::Bounces(30);
         cfg.fluctuations = Some(Fluctuations {
             trap_height_spread: 0.2,
-            build_rate_spread: 0.2,
+            alpha_spread: 0.2,
             seed,
         });
         run_sequence(&cfg).unwrap()
@@ -177,14 +179,10 @@ fn screech_spectrum_peaks_where_the_gap_does() {
 
 #[test]
 fn calibrated_alpha_puts_the_equilibrium_at_the_measured_height() {
-    let cal = studies::calibrate_alpha(
-        &ChainParams::default(),
-        &Numerics::default(),
-        0.035,
-        1e-3,
-        (1e7, 1e10),
-    )
-    .unwrap();
+    let plan = AlphaPlan::default();
+    assert_eq!((plan.steady_height, plan.tolerance), (0.035, 1e-3));
+    let cal =
+        studies::calibrate_alpha(&ChainParams::default(), &Numerics::default(), &plan).unwrap();
     let eq = cal
         .equilibrium_height
         .expect("a crossing with the calibrated alpha");
@@ -194,10 +192,10 @@ fn calibrated_alpha_puts_the_equilibrium_at_the_measured_height() {
     );
     // An independent check on a finer sweep of its own.
     let p = ChainParams {
-        build_rate: cal.best_alpha,
+        alpha: cal.best_alpha,
         ..ChainParams::default()
     };
-    let hs = studies::log_space(0.025, 0.045, 41).unwrap();
+    let hs = log_space(0.025, 0.045, 41).unwrap();
     let check =
         studies::equilibrium_height(&studies::sweep(&p, &Numerics::default(), &hs).unwrap());
     assert!(

@@ -2,6 +2,7 @@
 
 use leidenfrost::chain::{Chain, ChainParams, ImpactConfig, Stepper, run_impact};
 use leidenfrost::error::Error;
+use leidenfrost::material::impact_speed;
 
 fn impact(h: f64, hot: bool) -> leidenfrost::chain::ImpactResult {
     run_impact(&ImpactConfig::new(h, hot))
@@ -66,7 +67,7 @@ fn without_vapour_every_impact_loses_energy() {
     for h in [1e-5, 1e-4, 1e-3, 0.01, 0.035, 0.1, 0.3, 1.0] {
         let cold = impact(h, false);
         let mut cfg = ImpactConfig::new(h, true);
-        cfg.params.build_rate = 0.0;
+        cfg.params.alpha = 0.0;
         let alpha0 = run_impact(&cfg).unwrap().result;
         for r in [&cold, &alpha0] {
             assert!(
@@ -121,7 +122,7 @@ fn cold_mean_force_follows_hertz_at_kappa_0_6() {
     let sphere = ChainParams::default().sphere;
     for h in [0.02, 0.035, 0.05, 0.07, 0.1] {
         let r = impact(h, false);
-        let hertz = sphere.hertz_mean_force(h);
+        let hertz = sphere.hertz_mean_force(impact_speed(h, ChainParams::default().gravity));
         let rel = r.mean_force / hertz - 1.0;
         assert!(
             rel.abs() < 0.15,
@@ -135,7 +136,7 @@ fn cold_mean_force_follows_hertz_at_kappa_0_6() {
 fn energy_loss_converges_in_n() {
     let loss = |n: usize| {
         let mut cfg = ImpactConfig::new(0.035, false);
-        cfg.params.masses = n;
+        cfg.params.n = n;
         let r = run_impact(&cfg).unwrap().result;
         0.035 - r.rebound_height
     };
@@ -152,7 +153,7 @@ fn steppers_agree_on_rebound_height() {
     for hot in [false, true] {
         let mut cfg = ImpactConfig::new(0.035, hot);
         let implicit = run_impact(&cfg).unwrap().result;
-        cfg.stepper = Stepper::Explicit;
+        cfg.numerics.stepper = Stepper::Explicit;
         let explicit = run_impact(&cfg).unwrap().result;
         let rel = (implicit.rebound_height / explicit.rebound_height - 1.0).abs();
         assert!(rel < 0.02, "hot = {hot}: {rel}");
@@ -166,21 +167,21 @@ fn steppers_agree_on_rebound_height() {
 #[test]
 fn over_large_explicit_step_is_refused() {
     let mut cfg = ImpactConfig::new(0.035, true);
-    cfg.stepper = Stepper::Explicit;
+    cfg.numerics.stepper = Stepper::Explicit;
     let limit = cfg.params.explicit_stability_limit(1.0);
-    cfg.dt = Some(1.01 * limit);
+    cfg.numerics.dt = Some(1.01 * limit);
     match run_impact(&cfg) {
         Err(Error::UnstableStep { dt, limit: l, .. }) => assert!(dt > l),
         other => panic!("expected a refusal, got {other:?}"),
     }
-    cfg.dt = Some(0.9 * limit);
+    cfg.numerics.dt = Some(0.9 * limit);
     assert!(run_impact(&cfg).is_ok(), "just below the limit runs");
 }
 
 #[test]
 fn implicit_step_too_large_for_the_compressed_chain_is_refused() {
     let mut cfg = ImpactConfig::new(0.035, true);
-    cfg.dt = Some(0.99 * cfg.params.chain_stability_limit(1.0));
+    cfg.numerics.dt = Some(0.99 * cfg.params.chain_stability_limit(1.0));
     match run_impact(&cfg) {
         Err(Error::UnstableStep { context, .. }) => assert!(context.contains("compressed")),
         other => panic!("expected a refusal once the chain stiffens, got {other:?}"),
@@ -205,9 +206,9 @@ fn extremes_end_with_a_result_or_a_clear_error() {
                 continue;
             }
             let mut cfg = ImpactConfig::new(h, hot);
-            cfg.params.masses = n;
-            cfg.params.build_rate = alpha;
-            cfg.params.escape_time = tau;
+            cfg.params.n = n;
+            cfg.params.alpha = alpha;
+            cfg.params.tau = tau;
             match run_impact(&cfg) {
                 Ok(imp) => {
                     let r = imp.result;
@@ -236,7 +237,7 @@ fn extremes_end_with_a_result_or_a_clear_error() {
 #[test]
 fn invalid_parameters_are_refused_with_their_name() {
     let mut cfg = ImpactConfig::new(0.035, true);
-    cfg.params.masses = 2;
+    cfg.params.n = 2;
     let e = run_impact(&cfg).unwrap_err().to_string();
     assert!(e.contains("n = 2"), "{e}");
     let mut cfg = ImpactConfig::new(-1.0, true);

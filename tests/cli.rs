@@ -105,6 +105,111 @@ fn bad_parameters_exit_2_and_leave_no_file() {
 }
 
 #[test]
+fn flags_a_command_would_ignore_are_refused() {
+    for (args, flag) in [
+        (vec!["converge", "--ns", "11,21", "--n", "101"], "--n"),
+        (vec!["tradeoff", "--n", "51"], "--n"),
+        (
+            vec!["calibrate-kappa", "--kappas", "2", "--kappa", "0.5"],
+            "--kappa",
+        ),
+        (vec!["calibrate-alpha", "--alpha", "2e8"], "--alpha"),
+        (
+            vec!["impact", "--dt", "1e-6", "--accuracy", "5"],
+            "--accuracy",
+        ),
+        (
+            vec!["impact", "--trace-interval", "1e-5"],
+            "--trace-interval",
+        ),
+        (
+            vec!["impact", "--youngs-modulus", "1e5"],
+            "--youngs-modulus",
+        ),
+        (vec!["bounce", "--bounces", "2", "--seed", "3"], "--seed"),
+        (
+            vec!["bounce", "--bounces", "2", "--alpha-spread", "0.1"],
+            "--alpha-spread",
+        ),
+    ] {
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(flag) && err.contains("does not use"),
+            "{args:?}: {err}"
+        );
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+    // Given where they are used, the same flags are honoured.
+    let v = json(&["impact", "--dt", "1e-6", "--json"]);
+    assert_eq!(v["dt"], 1e-6);
+    let v = json(&["converge", "--ns", "11,21", "--json"]);
+    assert_eq!(v["points"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn errors_name_the_flag_and_print_counts_as_integers() {
+    let out = run(&["impact", "--n", "2"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--n = 2: accepted range is [3, 100000]"),
+        "{err}"
+    );
+    let out = run(&["impact", "--gravity", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--gravity = 0") && err.contains("fall back"),
+        "{err}"
+    );
+    let out = run(&["run", "/nonexistent/leidenfrost/scene.toml"]);
+    assert_eq!(out.status.code(), Some(2), "a missing scene is bad input");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cannot read /nonexistent/leidenfrost/scene.toml"),
+        "{err}"
+    );
+    // An unstable step given on the command line is named as the flag.
+    let out = run(&["impact", "--stepper", "explicit", "--dt", "1e-6"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--dt = 1.000e-6 s") && !err.contains("model.dt"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_failure_while_writing_exits_1_and_leaves_no_file() {
+    // The trace is written (to its temporary file), then the figure's temporary name is too
+    // long for the file system: the write fails at run time, and neither output appears.
+    let dir = temp("write-failure");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let trace = dir.join("trace.csv");
+    let plot = dir.join(format!("{}.png", "p".repeat(240)));
+    let out = run(&[
+        "impact",
+        "--trace",
+        trace.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.stdout.is_empty());
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn sweep_reports_points_and_equilibrium() {
     let out = temp("curves.csv");
     let plot = temp("fig4d.png");

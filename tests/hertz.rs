@@ -1,6 +1,8 @@
 //! Hertz's formulas (Supplementary eqs. 1, 4, 5) against values computed by hand.
 
-use leidenfrost::material::{Sphere, flight_height, impact_speed};
+use leidenfrost::material::{STANDARD_GRAVITY, Sphere, flight_height, impact_speed};
+
+const G: f64 = STANDARD_GRAVITY;
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
     (a / b - 1.0).abs() < rel
@@ -30,18 +32,29 @@ fn eq4_peak_force_and_eq5_contact_time_at_paper_heights() {
         (0.035, 0.723_991_641, 0.007_359_305),
         (0.1, 1.359_229_293, 0.006_625_881),
     ] {
-        assert!(close(s.hertz_peak_force(h), f, 1e-7), "F_max({h})");
-        assert!(close(s.hertz_contact_time(h), t, 1e-7), "t_c({h})");
+        let v = impact_speed(h, G);
+        assert!(close(s.hertz_peak_force(v), f, 1e-7), "F_max({h})");
+        assert!(close(s.hertz_contact_time(v), t, 1e-7), "t_c({h})");
     }
     // Mean force = 2 M V / t_c: 0.393907 N at 3.5 cm.
-    assert!(close(s.hertz_mean_force(0.035), 0.393_906_625, 1e-7));
+    assert!(close(
+        s.hertz_mean_force(impact_speed(0.035, G)),
+        0.393_906_625,
+        1e-7
+    ));
 }
 
 #[test]
 fn free_fall_speed_and_flight_height_are_inverse() {
-    let v = impact_speed(0.035);
+    let v = impact_speed(0.035, G);
     assert!(close(v, 0.828_251_170, 1e-8));
-    assert!(close(flight_height(v), 0.035, 1e-12));
+    assert!(close(flight_height(v, G), 0.035, 1e-12));
+    // On the Moon: sqrt(2 g H) with g = 1.62.
+    assert!(close(
+        impact_speed(0.035, 1.62),
+        (2.0f64 * 1.62 * 0.035).sqrt(),
+        1e-15
+    ));
 }
 
 #[test]

@@ -5,7 +5,8 @@
 mod common;
 use common::rerun_cli;
 
-use leidenfrost::output::recording::{PlateView, Recorder};
+use leidenfrost::output::recording::Recorder;
+use leidenfrost::world::plate::{Plate, PlateShape};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -35,18 +36,20 @@ fn listing(dir: &Path) -> Vec<String> {
 
 const RADII: [f64; 3] = [0.005, 0.006, 0.0045];
 
-fn flat_plate() -> PlateView {
-    PlateView {
-        dish_radius_of_curvature: None,
+fn flat_plate() -> Plate {
+    Plate {
+        shape: PlateShape::Flat,
         radius: 0.1,
         rim_height: 0.01,
         hot: true,
+        ..Plate::default()
     }
 }
 
-fn dish_plate() -> PlateView {
-    PlateView {
-        dish_radius_of_curvature: Some(0.8),
+fn dish_plate() -> Plate {
+    Plate {
+        shape: PlateShape::Dish,
+        radius_of_curvature: 0.8,
         radius: 0.12,
         rim_height: 0.0,
         hot: false,
@@ -54,7 +57,7 @@ fn dish_plate() -> PlateView {
 }
 
 /// Records 3 spheres bouncing for 50 frames, with a few impacts and a chain trace.
-fn record(path: &Path, plate: &PlateView) {
+fn record(path: &Path, plate: &Plate) {
     let mut rec = Recorder::create(path, plate, &RADII, 0.42).expect("recorder created");
     let dt = 1.0 / 120.0;
     for frame in 0..50 {
@@ -159,8 +162,8 @@ fn bad_input_is_rejected() {
     assert!(rec.impact(0.0, 3, 1e-6).is_err());
     assert!(rec.chain_trace(7, &[(0.0, 0.0, 0.0)]).is_err());
     drop(rec);
-    let dish_too_deep = PlateView {
-        dish_radius_of_curvature: Some(0.05),
+    let dish_too_deep = Plate {
+        radius_of_curvature: 0.05,
         ..dish_plate()
     };
     assert!(Recorder::create(&path, &dish_too_deep, &RADII, 0.42).is_err());

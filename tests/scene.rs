@@ -235,9 +235,14 @@ fn defaults_are_the_documented_ones() {
     assert_eq!(scene.output.track_interval, 1.0 / 120.0);
     assert!(scene.output.trace_spheres.is_empty());
     assert_eq!(scene.output.tracks, None);
+    assert_eq!(scene.gravity, ChainParams::default().gravity);
     assert_eq!(
-        Model::default().chain_params(&Sphere::default()),
+        Model::default().chain_params(&Sphere::default(), scene.gravity),
         ChainParams::default()
+    );
+    assert_eq!(
+        scene.model.numerics(),
+        leidenfrost::chain::Numerics::default()
     );
 }
 
@@ -256,20 +261,27 @@ ks_factor = 2e4
 beta_s = 300
 stepper = \"explicit\"
 dt = 1e-8
+contact_area = \"printed\"
 [[spheres]]
 position = [0, 0, 0.01]
 ";
     let scene = parse_scene(text, "model.toml").unwrap();
-    let p = scene.model.chain_params(&scene.sphere);
+    let p = scene.model.chain_params(&scene.sphere, scene.gravity);
     assert_eq!(p.sphere.diameter, 0.02);
-    assert_eq!(p.masses, 51);
+    assert_eq!(p.n, 51);
     assert_eq!(p.kappa, 0.5);
-    assert_eq!(p.build_rate, 1.6e8);
-    assert_eq!(p.escape_time, 4e-5);
+    assert_eq!(p.alpha, 1.6e8);
+    assert_eq!(p.tau, 4e-5);
     assert_eq!(p.trap_height, 6e-5);
-    assert_eq!(p.surface_stiffness_factor, 2e4);
-    assert_eq!(p.surface_damping, 300.0);
+    assert_eq!(p.ks_factor, 2e4);
+    assert_eq!(p.beta_s, 300.0);
     assert_eq!(p.gravity, ChainParams::default().gravity);
+    assert_eq!(p.contact_area, leidenfrost::material::ContactArea::Printed);
+    let moon = parse_scene(&format!("gravity = 1.62\n{text}"), "moon.toml").unwrap();
+    assert_eq!(
+        moon.model.chain_params(&moon.sphere, moon.gravity).gravity,
+        1.62
+    );
     assert_eq!(scene.model.stepper, Stepper::Explicit);
     assert_eq!(scene.model.dt, Some(1e-8));
 }
@@ -373,7 +385,11 @@ fn out_of_range_values_are_refused_with_key_line_and_range() {
         "plate.radius_of_curvature",
     );
     assert_refused(&format!("{sphere}[sphere]\nmass = 0\n"), 4, "sphere.mass");
-    assert_refused(&format!("{sphere}[model]\nn = 2\n"), 4, "model.n");
+    // Counts are written as integers.
+    let m = assert_refused(&format!("{sphere}[model]\nn = 2\n"), 4, "model.n");
+    assert!(m.contains("= 2: accepted range is [3, 100000]"), "{m}");
+    let m = assert_refused(&format!("gravity = -9.8\n{sphere}"), 1, "gravity");
+    assert!(m.contains("(0, 1000]"), "{m}");
     assert_refused(
         &format!("{sphere}[model]\nks_factor = 0\n"),
         4,
@@ -390,11 +406,12 @@ fn out_of_range_values_are_refused_with_key_line_and_range() {
         4,
         "model.restitution",
     );
-    assert_refused(
+    let m = assert_refused(
         &format!("{sphere}[model]\nmap_points = 2\n"),
         4,
         "model.map_points",
     );
+    assert!(m.contains("[4, 10000]"), "{m}");
     assert_refused(
         &format!("{sphere}[model]\nmap_speed_range = [3, 1]\n"),
         4,

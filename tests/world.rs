@@ -2,24 +2,38 @@
 //! collisions, no tunnelling, thread independence, the response map's cache.
 
 use leidenfrost::bounce::{BounceConfig, Stop, run_sequence};
-use leidenfrost::chain::ChainParams;
-use leidenfrost::studies::Numerics;
-use leidenfrost::world::response::ResponseMap;
-use leidenfrost::world::scene::parse_scene;
-use leidenfrost::world::sim::{RunOptions, RunOutput, run};
+use leidenfrost::chain::{ChainParams, Numerics};
+use leidenfrost::world::response::{MapSource, MapSpec, ResponseMap};
+use leidenfrost::world::scene::{Scene, load_scene, parse_scene};
+use leidenfrost::world::sim::{RunOptions, RunOutput, run_collected};
+use std::path::PathBuf;
 
 const G: f64 = 9.8;
 
-fn run_text(toml: &str, threads: usize) -> RunOutput {
-    let scene = parse_scene(toml, "test.toml").expect("scene parses");
-    run(
-        &scene,
-        RunOptions {
+fn run_scene(scene: &Scene, threads: usize) -> RunOutput {
+    run_collected(
+        scene,
+        &RunOptions {
             threads,
             ..Default::default()
         },
     )
     .expect("run succeeds")
+}
+
+fn run_text(toml: &str, threads: usize) -> RunOutput {
+    run_scene(
+        &parse_scene(toml, "test.toml").expect("scene parses"),
+        threads,
+    )
+}
+
+/// A fresh, empty directory for test `name`.
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("leidenfrost-world-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
 }
 
 #[test]
@@ -186,35 +200,49 @@ velocity = [0.0, -1.0, -1.0]
 
 #[test]
 fn tracks_are_identical_on_one_and_two_threads() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml"))
-        .unwrap()
-        .replace("duration = 20.0", "duration = 2.0");
-    let (one, two) = (run_text(&text, 1), run_text(&text, 2));
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
+    let mut scene = load_scene(std::path::Path::new(path)).unwrap();
+    scene.duration = 2.0;
+    let (one, two) = (run_scene(&scene, 1), run_scene(&scene, 2));
     assert!(one.impacts.len() > 20);
     assert_eq!(one.tracks, two.tracks);
     assert_eq!(one.impacts, two.impacts);
-    let other_seed = run_text(&text.replace("seed = 1 ", "seed = 2 "), 2);
+    scene.seed = 2;
+    let other_seed = run_scene(&scene, 2);
     assert_ne!(one.tracks, other_seed.tracks, "the seed changes the kicks");
+}
+
+fn small_map(params: ChainParams, hot: bool) -> MapSpec {
+    MapSpec {
+        params,
+        hot,
+        numerics: Numerics::default(),
+        points: 6,
+        speed_range: [0.1, 1.5],
+    }
 }
 
 #[test]
 fn response_map_is_cached_and_rebuilt_when_a_parameter_changes() {
-    let dir = std::env::temp_dir().join(format!("leidenfrost-map-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = temp_dir("map");
     let p = ChainParams::default();
-    let num = Numerics::default();
-    let (m1, c1) = ResponseMap::cached(&dir, &p, true, &num, 6, [0.1, 1.5]).unwrap();
-    let (m2, c2) = ResponseMap::cached(&dir, &p, true, &num, 6, [0.1, 1.5]).unwrap();
-    assert!(!c1 && c2, "built, then read back");
+    let spec = small_map(p, true);
+    let (m1, s1) = ResponseMap::cached(&dir, &spec).unwrap();
+    let (m2, s2) = ResponseMap::cached(&dir, &spec).unwrap();
+    assert_eq!(
+        (s1, s2),
+        (MapSource::Built, MapSource::Cache),
+        "built, then read back"
+    );
     assert_eq!(m1, m2);
-    let q = ChainParams {
-        build_rate: 2e8,
-        ..p
-    };
-    let (m3, c3) = ResponseMap::cached(&dir, &q, true, &num, 6, [0.1, 1.5]).unwrap();
-    assert!(!c3 && m3.key != m1.key, "a changed alpha rebuilds");
-    let (_, c4) = ResponseMap::cached(&dir, &p, false, &num, 6, [0.1, 1.5]).unwrap();
-    assert!(!c4, "the cold plate has its own map");
+    let q = ChainParams { alpha: 2e8, ..p };
+    let (m3, s3) = ResponseMap::cached(&dir, &small_map(q, true)).unwrap();
+    assert!(
+        s3 == MapSource::Built && m3.key != m1.key,
+        "a changed alpha rebuilds"
+    );
+    let (_, s4) = ResponseMap::cached(&dir, &small_map(p, false)).unwrap();
+    assert_eq!(s4, MapSource::Built, "the cold plate has its own map");
     // The map reproduces the chain at its own points and interpolates between them.
     let pt = m1.points[3];
     let (v_out, t_c) = m1.response(pt.impact_speed);
@@ -222,6 +250,172 @@ fn response_map_is_cached_and_rebuilt_when_a_parameter_changes() {
         (v_out / pt.release_speed - 1.0).abs() < 1e-12 && (t_c - pt.contact_time).abs() < 1e-15
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_map_cached_by_another_build_is_not_reused() {
+    let spec = small_map(ChainParams::default(), true);
+    let key = spec.key();
+    assert_eq!(
+        key,
+        spec.key_for(leidenfrost::VERSION, leidenfrost::SOURCE_FINGERPRINT)
+    );
+    assert_eq!(
+        leidenfrost::SOURCE_FINGERPRINT.len(),
+        64,
+        "a SHA-256 of the model's sources"
+    );
+    // Another version or other model sources give another key, so another file.
+    let other_version = spec.key_for("0.0.1", leidenfrost::SOURCE_FINGERPRINT);
+    let other_code = spec.key_for(leidenfrost::VERSION, &"0".repeat(64));
+    assert!(key != other_version && key != other_code && other_version != other_code);
+    // A file left at this build's path by another build (its key inside) is rebuilt.
+    let dir = temp_dir("map-foreign");
+    let (map, _) = ResponseMap::cached(&dir, &spec).unwrap();
+    let path = spec.cache_file(&dir);
+    let foreign = ResponseMap {
+        key: other_code,
+        ..map.clone()
+    };
+    std::fs::write(&path, serde_json::to_vec(&foreign).unwrap()).unwrap();
+    let (again, source) = ResponseMap::cached(&dir, &spec).unwrap();
+    assert!(
+        matches!(&source, MapSource::Rebuilt(why) if why.contains("another map's key")),
+        "{source:?}"
+    );
+    assert_eq!(again, map);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_truncated_or_emptied_cache_file_is_rebuilt_with_a_warning() {
+    let dir = temp_dir("map-truncated");
+    let spec = small_map(ChainParams::default(), true);
+    let (map, _) = ResponseMap::cached(&dir, &spec).unwrap();
+    let path = spec.cache_file(&dir);
+    let whole = std::fs::read(&path).unwrap();
+    std::fs::write(&path, &whole[..whole.len() / 2]).unwrap();
+    let (again, source) = ResponseMap::cached(&dir, &spec).unwrap();
+    assert!(
+        matches!(&source, MapSource::Rebuilt(why) if why.contains("is not a map file")),
+        "{source:?}"
+    );
+    assert_eq!(again, map);
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        whole,
+        "the rebuilt file is whole again"
+    );
+    // The right key and no points, or an absurd value: rebuilt too, never used.
+    for bad in [
+        ResponseMap {
+            points: Vec::new(),
+            ..map.clone()
+        },
+        ResponseMap {
+            points: map
+                .points
+                .iter()
+                .map(|p| leidenfrost::world::response::MapPoint {
+                    release_speed: 1e308,
+                    ..*p
+                })
+                .collect(),
+            ..map.clone()
+        },
+    ] {
+        std::fs::write(&path, serde_json::to_vec(&bad).unwrap()).unwrap();
+        let (again, source) = ResponseMap::cached(&dir, &spec).unwrap();
+        assert!(matches!(source, MapSource::Rebuilt(_)), "{source:?}");
+        assert_eq!(again, map);
+    }
+    // No temporary file is left beside it.
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn on_the_moon_touch_down_and_rebound_follow_free_flight_in_its_gravity() {
+    let g_moon: f64 = 1.62;
+    let h0: f64 = 0.03;
+    let out = run_text(
+        &format!(
+            r#"
+duration = 3.0
+gravity = {g_moon}
+fidelity = "chain"
+[plate]
+radius = 0.15
+hot = true
+[kicks]
+fraction = 0.0
+[[spheres]]
+position = [0.0, 0.0, {h0}]
+"#
+        ),
+        1,
+    );
+    let imp = &out.impacts;
+    assert!(imp.len() >= 4, "{} impacts", imp.len());
+    // Touch-down after a drop from h0: sqrt(2 g h0) in the Moon's gravity (f32 positions).
+    let v0 = (2.0 * g_moon * h0).sqrt();
+    assert!(
+        (imp[0].v_in / v0 - 1.0).abs() < 1e-3,
+        "{} vs {v0}",
+        imp[0].v_in
+    );
+    for w in imp.windows(2) {
+        // The next touch-down comes at the release speed, after a flight of 2 v / g.
+        assert!(
+            (w[1].v_in / w[0].v_out - 1.0).abs() < 1e-3,
+            "touch-down {} after release {}",
+            w[1].v_in,
+            w[0].v_out
+        );
+        let flight = w[1].t - (w[0].t + w[0].contact_time);
+        let expected = 2.0 * w[0].v_out / g_moon;
+        assert!(
+            (flight / expected - 1.0).abs() < 5e-3,
+            "flight {flight} s vs {expected} s"
+        );
+    }
+    // The same sphere's bounce sequence in the same gravity rebounds alike.
+    let mut cfg = BounceConfig::new(h0, true);
+    cfg.params.gravity = g_moon;
+    cfg.stop = Stop::Bounces(imp.len());
+    let seq = run_sequence(&cfg).unwrap();
+    for (w, b) in imp.iter().zip(&seq.bounces) {
+        let world_h = w.v_out * w.v_out / (2.0 * g_moon);
+        assert!(
+            (world_h / b.rebound_height - 1.0).abs() < 0.01,
+            "world {world_h} m vs bounce {} m",
+            b.rebound_height
+        );
+    }
+}
+
+#[test]
+fn zero_gravity_is_refused_with_a_clear_message() {
+    let e = parse_scene(
+        "gravity = 0.0\n[[spheres]]\nposition = [0.0, 0.0, 0.01]\n",
+        "zero.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("zero.toml line 1: gravity") && e.contains("fall back"),
+        "{e}"
+    );
+    let mut cfg = leidenfrost::chain::ImpactConfig::new(0.035, true);
+    cfg.params.gravity = 0.0;
+    let e = leidenfrost::chain::run_impact(&cfg)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("gravity") && e.contains("(0, 1000]"), "{e}");
 }
 
 #[test]

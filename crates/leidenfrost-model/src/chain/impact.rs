@@ -1,0 +1,546 @@
+//! One impact: from first touch at the impact speed until the chain has left the plate for good.
+
+use super::{Chain, ChainParams, Event, Numerics, Stepper};
+use crate::analysis::spectrum;
+use crate::error::{Error, Result, check_range};
+use crate::material::impact_speed;
+use serde::Serialize;
+use std::time::Instant;
+
+/// How to run one impact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImpactConfig {
+    /// Model parameters (their gravity is the impact's).
+    pub params: ChainParams,
+    /// Stepper, time step and accuracy target.
+    pub numerics: Numerics,
+    /// Speed at first touch [m/s], downwards positive: the chain touches the plate at it.
+    pub impact_speed: f64,
+    /// The drop height this impact stands for [m], reported in the result: given, or
+    /// V^2 / 2g for an impact given by its speed. The physics uses only `impact_speed`.
+    pub drop_height: f64,
+    /// Hot plate (vapour law on) or cold (no vapour).
+    pub hot: bool,
+    /// Longest simulated time [s] before a chain still on the plate is declared at rest.
+    pub max_duration: f64,
+    /// Sampling interval of the optional trace [s]; `None` records no trace.
+    pub trace_interval: Option<f64>,
+}
+
+/// Default longest simulated time of one impact [s].
+pub const DEFAULT_MAX_DURATION: f64 = 0.5;
+
+impl ImpactConfig {
+    /// An impact of the chain `params` dropped from `drop_height` [m]: it touches the plate at
+    /// sqrt(2 g H) with the parameters' gravity.
+    pub fn from_height(
+        params: ChainParams,
+        numerics: Numerics,
+        drop_height: f64,
+        hot: bool,
+    ) -> Self {
+        ImpactConfig {
+            params,
+            numerics,
+            impact_speed: impact_speed(drop_height, params.gravity),
+            drop_height,
+            hot,
+            max_duration: DEFAULT_MAX_DURATION,
+            trace_interval: None,
+        }
+    }
+
+    /// An impact of the chain `params` touching the plate at `speed` [m/s] (downwards positive).
+    pub fn from_speed(params: ChainParams, numerics: Numerics, speed: f64, hot: bool) -> Self {
+        ImpactConfig {
+            params,
+            numerics,
+            impact_speed: speed,
+            drop_height: speed * speed / (2.0 * params.gravity),
+            hot,
+            max_duration: DEFAULT_MAX_DURATION,
+            trace_interval: None,
+        }
+    }
+
+    /// The paper's parameters and the default numerics, dropped from `drop_height` [m].
+    pub fn new(drop_height: f64, hot: bool) -> Self {
+        Self::from_height(
+            ChainParams::default(),
+            Numerics::default(),
+            drop_height,
+            hot,
+        )
+    }
+}
+
+/// Safety factor on the stability limit for an automatic step.
+const STABILITY_SAFETY: f64 = 0.5;
+
+/// Interval at which the gap is sampled for its spectrum [s] (Nyquist 100 kHz).
+const SPECTRUM_INTERVAL: f64 = 5e-6;
+
+/// Width of the moving average that stands for the experiments' < 1 kHz low-pass filter [s].
+const LOWPASS_WINDOW: f64 = 5e-4;
+
+/// One sample of an impact's trace (SI units).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TraceRow {
+    /// Time since first touch [s].
+    pub t: f64,
+    /// Height of the bottom mass [m] (the gap when positive).
+    pub gap: f64,
+    /// Vapour overpressure [Pa].
+    pub pressure: f64,
+    /// Area the vapour pushes on [m^2].
+    pub area: f64,
+    /// Centre-of-mass height [m].
+    pub centre_height: f64,
+    /// Centre-of-mass velocity [m/s].
+    pub centre_velocity: f64,
+    /// Force on the plate, averaged over the last step [N].
+    pub plate_force: f64,
+}
+
+/// What one impact measured (SI units).
+#[derive(Debug, Clone, Serialize)]
+pub struct ImpactResult {
+    /// Drop height H [m] the impact stands for.
+    pub drop_height: f64,
+    /// Rebound height [m]: centre-of-mass rise above its height at touch, plus V^2/2g at the end.
+    pub rebound_height: f64,
+    /// Impact speed [m/s]: sqrt(2 g H) for a drop from H.
+    pub impact_speed: f64,
+    /// Centre-of-mass speed at the end, upwards [m/s].
+    pub release_speed: f64,
+    /// From first touch to the last time the bottom mass left the plate [s].
+    pub contact_time: f64,
+    /// Impulse delivered to the plate (penalty and vapour) [N s].
+    pub impulse: f64,
+    /// Impulse over contact time [N].
+    pub mean_force: f64,
+    /// Peak plate force after a 0.5 ms moving average, the experiments' < 1 kHz low-pass [N].
+    pub peak_force: f64,
+    /// Peak plate force averaged over one step, unfiltered (dominated by touch-down spikes) [N].
+    pub peak_force_raw: f64,
+    /// Highest gap between first touch and last lift-off [m].
+    pub max_gap: f64,
+    /// Gap cycles within contact: the gap opened past l* and closed again (complete work
+    /// cycles of Fig. 4a) [-].
+    pub gap_cycles: usize,
+    /// Times the bottom mass rose past l* during build-up [-].
+    pub trap_openings: usize,
+    /// Dominant frequency of the gap's power spectrum during contact [Hz]; null if no gap opened.
+    pub gap_frequency: Option<f64>,
+    /// M g (rebound height - drop height) [J]: positive on gain.
+    pub energy_change: f64,
+    /// Internal vibration energy carried away [J].
+    pub internal_energy: f64,
+    /// Whether the chain was still on the plate after `max_duration` (rebound height 0).
+    pub rested: bool,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Outer time steps taken [-].
+    pub steps: u64,
+    /// Time step used [s].
+    pub dt: f64,
+    /// Times an automatic step was halved after the chain stiffened beyond its limit [-].
+    pub dt_halvings: u32,
+    /// Stepper name.
+    pub stepper: &'static str,
+    /// Number of masses.
+    pub n: usize,
+    /// Hot plate?
+    pub hot: bool,
+    /// Wall-clock time of the run [s].
+    pub wall_seconds: f64,
+}
+
+/// An impact's result with its optional traces.
+#[derive(Debug, Clone)]
+pub struct Impact {
+    /// The numbers.
+    pub result: ImpactResult,
+    /// Samples at `trace_interval` (empty if none was asked for).
+    pub trace: Vec<TraceRow>,
+    /// The gap sampled every 5 us between first touch and last lift-off [m].
+    pub gap_during_contact: Vec<f64>,
+    /// Sampling interval of `gap_during_contact` [s].
+    pub gap_interval: f64,
+}
+
+/// Automatic time step [s] for an impact at `speed` [m/s]: the smaller of a safe fraction of
+/// the stability limit at the compression estimated from the shock strain V/c, and the accuracy
+/// target.
+pub fn auto_dt(params: &ChainParams, stepper: Stepper, speed: f64, accuracy: f64) -> f64 {
+    let lambda_est = (1.0 - 1.5 * speed / params.sound_speed()).max(0.3);
+    let stab = match stepper {
+        Stepper::Explicit => params.explicit_stability_limit(lambda_est),
+        Stepper::Implicit => params.chain_stability_limit(lambda_est),
+    };
+    (STABILITY_SAFETY * stab).min(params.bond_transit_time() / accuracy)
+}
+
+/// Runs one impact. A given `dt` beyond the stability limit is refused; an automatic one is
+/// halved and the impact rerun if the chain stiffens beyond it.
+pub fn run_impact(cfg: &ImpactConfig) -> Result<Impact> {
+    let mut run = ImpactRun::start(cfg)?;
+    run.advance_to(f64::INFINITY)?;
+    run.finish()
+}
+
+/// An impact that can be advanced piece by piece (the world's per-contact subsystem).
+#[derive(Debug, Clone)]
+pub struct ImpactRun {
+    cfg: ImpactConfig,
+    automatic: bool,
+    dt: f64,
+    dt_halvings: u32,
+    start: Instant,
+    chain: Chain,
+    centre0: f64,
+    max_steps: u64,
+    steps: u64,
+    impulse: f64,
+    peak_raw: f64,
+    last_leave: Option<f64>,
+    gap_cycles: usize,
+    opened_since_touch: bool,
+    trap_openings: usize,
+    max_gap: f64,
+    excursion_max: f64,
+    force_bins: Vec<f64>,
+    gap_samples: Vec<f64>,
+    sample_dt: f64,
+    trace: Vec<TraceRow>,
+    next_trace: f64,
+    prev: (f64, f64),
+    rested: bool,
+    done: bool,
+}
+
+/// Steps between checks of the end criterion (an O(N) energy sum); the rebound height is
+/// measured from energy, so a later end changes nothing but the run's length.
+const END_CHECK_EVERY: u64 = 8;
+
+/// Most halvings of an automatic step.
+const MAX_HALVINGS: u32 = 11;
+
+/// Fastest impact the chain model takes [m/s] (a drop of 128 m at the paper's gravity); the
+/// paper's are below 1 m/s.
+pub const MAX_IMPACT_SPEED: f64 = 50.0;
+
+impl ImpactRun {
+    /// Validates the configuration and sets up the chain touching the plate.
+    pub fn start(cfg: &ImpactConfig) -> Result<ImpactRun> {
+        cfg.params.validate_for_impact()?;
+        cfg.numerics.validate()?;
+        check_range("impact_speed", cfg.impact_speed, 0.0, MAX_IMPACT_SPEED)?;
+        if !(cfg.drop_height.is_finite() && cfg.drop_height >= 0.0) {
+            return Err(Error::invalid(
+                "drop_height",
+                cfg.drop_height,
+                "a finite height >= 0 [m]",
+            ));
+        }
+        check_range("max_duration", cfg.max_duration, 1e-6, 1e3)?;
+        let num = &cfg.numerics;
+        match num.dt {
+            Some(dt) => {
+                let limit = match num.stepper {
+                    Stepper::Explicit => cfg.params.explicit_stability_limit(1.0),
+                    Stepper::Implicit => cfg.params.chain_stability_limit(1.0),
+                };
+                if dt > limit {
+                    return Err(Error::UnstableStep {
+                        field: "dt".into(),
+                        dt,
+                        limit,
+                        stepper: num.stepper.name().into(),
+                        context: " of the unstrained chain".into(),
+                    });
+                }
+                Self::with_dt(cfg, dt, false, 0, Instant::now())
+            }
+            None => {
+                let dt = auto_dt(&cfg.params, num.stepper, cfg.impact_speed, num.accuracy);
+                Self::with_dt(cfg, dt, true, 0, Instant::now())
+            }
+        }
+    }
+
+    fn with_dt(
+        cfg: &ImpactConfig,
+        dt: f64,
+        automatic: bool,
+        dt_halvings: u32,
+        start: Instant,
+    ) -> Result<ImpactRun> {
+        let chain = Chain::new(
+            cfg.params,
+            cfg.numerics.stepper,
+            cfg.hot,
+            true,
+            0.0,
+            -cfg.impact_speed,
+        )?;
+        Ok(ImpactRun {
+            cfg: cfg.clone(),
+            automatic,
+            dt,
+            dt_halvings,
+            start,
+            centre0: chain.centre_height(),
+            prev: (chain.time, chain.gap()),
+            chain,
+            max_steps: (cfg.max_duration / dt).ceil() as u64,
+            steps: 0,
+            impulse: 0.0,
+            peak_raw: 0.0,
+            last_leave: None,
+            gap_cycles: 0,
+            opened_since_touch: false,
+            trap_openings: 0,
+            max_gap: 0.0,
+            excursion_max: 0.0,
+            force_bins: Vec::new(),
+            gap_samples: vec![0.0],
+            sample_dt: SPECTRUM_INTERVAL.max(dt),
+            trace: Vec::new(),
+            next_trace: 0.0,
+            rested: false,
+            done: false,
+        })
+    }
+
+    /// Time since first touch [s].
+    pub fn time(&self) -> f64 {
+        self.chain.time
+    }
+
+    /// Whether the chain has left the plate for good (or come to rest on it).
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// Centre-of-mass rise above its height at first touch [m] (negative while compressed).
+    pub fn centre_offset(&self) -> f64 {
+        self.chain.centre_height() - self.centre0
+    }
+
+    /// Centre-of-mass velocity [m/s], upwards positive.
+    pub fn centre_velocity(&self) -> f64 {
+        self.chain.centre_velocity()
+    }
+
+    /// The chain (gap, pressure, ...).
+    pub fn chain(&self) -> &Chain {
+        &self.chain
+    }
+
+    /// Height [m] the centre of mass rises above its height at first touch, from where it is
+    /// now and its upward speed (V^2 / 2g in the parameters' gravity); 0 once it came to rest.
+    pub fn rebound_height(&self) -> f64 {
+        if self.rested {
+            return 0.0;
+        }
+        let up = self.centre_velocity().max(0.0);
+        self.centre_offset() + up * up / (2.0 * self.cfg.params.gravity)
+    }
+
+    /// Upward speed [m/s] of the centre of mass as it passes its height at first touch: what a
+    /// ballistic flight that reaches [`ImpactRun::rebound_height`] leaves the plate with.
+    pub fn rebound_speed(&self) -> f64 {
+        (2.0 * self.cfg.params.gravity * self.rebound_height().max(0.0)).sqrt()
+    }
+
+    /// Steps until `time` [s] since first touch or the end of the impact, whichever is first.
+    /// Returns whether the impact has ended. An automatic step that turns out too large is
+    /// halved and the impact replayed from its start up to where it was.
+    pub fn advance_to(&mut self, time: f64) -> Result<bool> {
+        match self.advance_inner(time) {
+            Err(Error::UnstableStep { .. }) | Err(Error::Simulation(_))
+                if self.automatic && self.dt_halvings < MAX_HALVINGS =>
+            {
+                let reached = self.chain.time;
+                *self = Self::with_dt(
+                    &self.cfg,
+                    0.5 * self.dt,
+                    true,
+                    self.dt_halvings + 1,
+                    self.start,
+                )?;
+                self.advance_to(reached)?;
+                self.advance_to(time)
+            }
+            other => other,
+        }
+    }
+
+    fn advance_inner(&mut self, time: f64) -> Result<bool> {
+        let dt = self.dt;
+        let p = self.cfg.params;
+        let radius = p.sphere.radius();
+        let bin = LOWPASS_WINDOW / 5.0;
+        while !self.done && self.chain.time < time {
+            if self.steps >= self.max_steps {
+                if self.chain.in_contact || self.chain.gap() <= 0.0 {
+                    self.rested = true;
+                    self.done = true;
+                    break;
+                }
+                return Err(Error::Simulation(format!(
+                    "the impact at {} m/s did not end within {} s of simulated time",
+                    self.cfg.impact_speed, self.cfg.max_duration
+                )));
+            }
+            let chain = &mut self.chain;
+            chain.step(dt)?;
+            self.steps += 1;
+            let t = chain.time;
+            let j = chain.last_plate_impulse;
+            self.impulse += j;
+            self.peak_raw = self.peak_raw.max(j / dt);
+            let b = ((t - 0.5 * dt) / bin).floor().max(0.0) as usize;
+            if self.force_bins.len() <= b {
+                self.force_bins.resize(b + 1, 0.0);
+            }
+            self.force_bins[b] += j;
+
+            for &(ev, _) in &chain.last_events {
+                match ev {
+                    Event::Touch => {
+                        self.max_gap = self.max_gap.max(self.excursion_max);
+                        self.excursion_max = 0.0;
+                        if self.opened_since_touch {
+                            self.gap_cycles += 1;
+                            self.opened_since_touch = false;
+                        }
+                    }
+                    Event::Leave => self.last_leave = Some(t),
+                    Event::TrapOpen => {
+                        self.trap_openings += 1;
+                        self.opened_since_touch = true;
+                    }
+                }
+            }
+            let gap = chain.gap();
+            self.excursion_max = self.excursion_max.max(gap);
+
+            // Uniform samples of the gap, linearly interpolated between step ends.
+            let sample_dt = self.sample_dt;
+            while (self.gap_samples.len() as f64) * sample_dt <= t {
+                let ts = self.gap_samples.len() as f64 * sample_dt;
+                let (t0, g0) = self.prev;
+                let w = if t > t0 { (ts - t0) / (t - t0) } else { 1.0 };
+                self.gap_samples.push(g0 + w * (gap - g0));
+            }
+            self.prev = (t, gap);
+
+            if let Some(iv) = self.cfg.trace_interval
+                && t >= self.next_trace
+            {
+                self.trace.push(TraceRow {
+                    t,
+                    gap,
+                    pressure: chain.pressure,
+                    area: chain.contact_area(),
+                    centre_height: chain.centre_height(),
+                    centre_velocity: chain.centre_velocity(),
+                    plate_force: j / dt,
+                });
+                self.next_trace = t + iv;
+            }
+
+            // End: off the plate, rising, and the bottom can no longer reach the plate before
+            // the apex, since its reach below the centre is bounded by the internal energy.
+            if !chain.in_contact && gap > 0.0 && self.steps.is_multiple_of(END_CHECK_EVERY) {
+                let yc = chain.centre_height();
+                let vc = chain.centre_velocity();
+                if yc > radius
+                    && (vc <= 0.0 || yc - radius > chain.bottom_reach(chain.internal_energy()))
+                {
+                    // At the apex whatever comes next is the next impact.
+                    self.done = true;
+                }
+            }
+        }
+        Ok(self.done)
+    }
+
+    /// The impact's result and traces; runs it to its end first if needed.
+    pub fn finish(mut self) -> Result<Impact> {
+        self.advance_to(f64::INFINITY)?;
+        let cfg = &self.cfg;
+        let p = &cfg.params;
+        let g = p.gravity;
+        let dt = self.dt;
+        let rebound_height = self.rebound_height();
+        let chain = &self.chain;
+        let vc = chain.centre_velocity();
+        let rested = self.rested;
+        let contact_time = if rested {
+            chain.time
+        } else {
+            self.last_leave.unwrap_or(chain.time)
+        };
+        let sample_dt = self.sample_dt;
+        let mut gap_samples = self.gap_samples;
+        let n_contact = ((contact_time / sample_dt).floor() as usize + 1).min(gap_samples.len());
+        gap_samples.truncate(n_contact);
+        let gap_frequency = if self.max_gap > 0.0 {
+            spectrum::dominant_frequency(&gap_samples, sample_dt, 1.0 / contact_time.max(dt))
+        } else {
+            None
+        };
+        let bin = LOWPASS_WINDOW / 5.0;
+        let per_window = 5usize;
+        let peak_force = self
+            .force_bins
+            .windows(per_window.min(self.force_bins.len()).max(1))
+            .map(|w| w.iter().sum::<f64>() / (w.len() as f64 * bin))
+            .fold(0.0, f64::max);
+        let mass = p.sphere.mass;
+        let result = ImpactResult {
+            drop_height: cfg.drop_height,
+            rebound_height,
+            impact_speed: cfg.impact_speed,
+            release_speed: vc,
+            contact_time,
+            impulse: self.impulse,
+            mean_force: if contact_time > 0.0 {
+                self.impulse / contact_time
+            } else {
+                0.0
+            },
+            peak_force,
+            peak_force_raw: self.peak_raw,
+            max_gap: self.max_gap,
+            gap_cycles: self.gap_cycles,
+            trap_openings: self.trap_openings,
+            gap_frequency,
+            energy_change: mass * g * (rebound_height - cfg.drop_height),
+            internal_energy: chain.internal_energy(),
+            rested,
+            duration: chain.time,
+            steps: self.steps,
+            dt,
+            dt_halvings: self.dt_halvings,
+            stepper: cfg.numerics.stepper.name(),
+            n: p.n,
+            hot: cfg.hot,
+            wall_seconds: self.start.elapsed().as_secs_f64(),
+        };
+        if !result.rebound_height.is_finite() || !result.impulse.is_finite() {
+            return Err(Error::Simulation(
+                "the impact produced a non-finite result".into(),
+            ));
+        }
+        Ok(Impact {
+            result,
+            trace: self.trace,
+            gap_during_contact: gap_samples,
+            gap_interval: sample_dt,
+        })
+    }
+}

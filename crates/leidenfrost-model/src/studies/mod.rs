@@ -1,0 +1,494 @@
+//! The paper's single-impact studies: Fig. 4d (sweep), Supp. Fig. 5 (kappa calibration),
+//! Supp. Fig. 6 (N-convergence), and the steppers' speed-accuracy trade.
+
+mod presets;
+
+pub use presets::{AlphaPlan, ConvergePlan, KappaPlan, SweepPlan, TradeoffPlan};
+
+use crate::chain::{ChainParams, ImpactConfig, ImpactResult, Numerics, Stepper, run_impact};
+use crate::error::{Error, Result};
+use crate::grid::log_space;
+use crate::material::impact_speed;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Runs one drop of the chain `params` from `height` [m] with `num`.
+pub fn impact(
+    params: &ChainParams,
+    num: &Numerics,
+    height: f64,
+    hot: bool,
+) -> Result<ImpactResult> {
+    Ok(run_impact(&ImpactConfig::from_height(*params, *num, height, hot))?.result)
+}
+
+/// Runs independent impacts (parameters, drop height, hot?) in parallel, reporting progress as
+/// `what`; results in the order given.
+fn run_all(
+    what: &str,
+    num: &Numerics,
+    runs: &[(ChainParams, f64, bool)],
+) -> Result<Vec<ImpactResult>> {
+    let pb = crate::progress::start(runs.len() as u64, what);
+    runs.par_iter()
+        .map(|(p, h, hot)| {
+            let r = impact(p, num, *h, *hot);
+            pb.inc(1);
+            r
+        })
+        .collect::<Result<_>>()
+}
+
+/// One drop height of Fig. 4d.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepPoint {
+    /// Drop height H [m].
+    pub drop_height: f64,
+    /// Rebound height on the cold plate [m].
+    pub rebound_cold: f64,
+    /// Rebound height on the hot plate [m].
+    pub rebound_hot: f64,
+    /// Kinetic energy lost on the cold plate, M g (H - H_cold) [J].
+    pub energy_loss: f64,
+    /// Energy injected, eq. 3: M g (H_hot - eps(H)^2 H) with eps(H)^2 H = H_cold [J].
+    pub energy_injection: f64,
+    /// Cold and hot contact times [s].
+    pub contact_time_cold: f64,
+    /// Hot contact time [s].
+    pub contact_time_hot: f64,
+    /// Cold and hot peak plate force (low-passed) [N].
+    pub peak_force_cold: f64,
+    /// Hot peak plate force (low-passed) [N].
+    pub peak_force_hot: f64,
+    /// Hot gap cycles [-].
+    pub gap_cycles_hot: usize,
+    /// Hertz's peak force, eq. 4 [N].
+    pub hertz_peak_force: f64,
+    /// Hertz's contact time, eq. 5 [s].
+    pub hertz_contact_time: f64,
+}
+
+/// Fig. 4d: cold and hot impacts over `heights`, in parallel.
+pub fn sweep(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Result<Vec<SweepPoint>> {
+    let runs: Vec<(ChainParams, f64, bool)> = heights
+        .iter()
+        .flat_map(|&h| [(*params, h, false), (*params, h, true)])
+        .collect();
+    let results = run_all("sweep: impacts", num, &runs)?;
+    let mg = params.sphere.mass * params.gravity;
+    Ok(results
+        .chunks(2)
+        .map(|pair| {
+            let (cold, hot) = (&pair[0], &pair[1]);
+            SweepPoint {
+                drop_height: cold.drop_height,
+                rebound_cold: cold.rebound_height,
+                rebound_hot: hot.rebound_height,
+                energy_loss: mg * (cold.drop_height - cold.rebound_height),
+                energy_injection: mg * (hot.rebound_height - cold.rebound_height),
+                contact_time_cold: cold.contact_time,
+                contact_time_hot: hot.contact_time,
+                peak_force_cold: cold.peak_force,
+                peak_force_hot: hot.peak_force,
+                gap_cycles_hot: hot.gap_cycles,
+                hertz_peak_force: params
+                    .sphere
+                    .hertz_peak_force(impact_speed(cold.drop_height, params.gravity)),
+                hertz_contact_time: params
+                    .sphere
+                    .hertz_contact_time(impact_speed(cold.drop_height, params.gravity)),
+            }
+        })
+        .collect())
+}
+
+/// Lowest drop height [m] where the injection curve falls below the loss curve, linearly
+/// interpolated between sweep points; `None` if it never does in range.
+pub fn equilibrium_height(points: &[SweepPoint]) -> Option<f64> {
+    let excess = |p: &SweepPoint| p.energy_injection - p.energy_loss;
+    points.windows(2).find_map(|w| {
+        let (a, b) = (excess(&w[0]), excess(&w[1]));
+        (a > 0.0 && b <= 0.0).then(|| {
+            let s = a / (a - b);
+            w[0].drop_height + s * (w[1].drop_height - w[0].drop_height)
+        })
+    })
+}
+
+/// Every height [m] where the injection curve crosses the loss curve, in either direction.
+pub fn crossings(points: &[SweepPoint]) -> Vec<f64> {
+    let excess = |p: &SweepPoint| p.energy_injection - p.energy_loss;
+    points
+        .windows(2)
+        .filter_map(|w| {
+            let (a, b) = (excess(&w[0]), excess(&w[1]));
+            ((a > 0.0) != (b > 0.0)).then(|| {
+                let s = a / (a - b);
+                w[0].drop_height + s * (w[1].drop_height - w[0].drop_height)
+            })
+        })
+        .collect()
+}
+
+/// One kappa of Supp. Fig. 5c.
+#[derive(Debug, Clone, Serialize)]
+pub struct KappaPoint {
+    /// Spring constant kappa [N].
+    pub kappa: f64,
+    /// Sum over heights of (F_av,chain - F_av,Hertz)^2 [N^2].
+    pub residual: f64,
+    /// Largest |F_chain / F_Hertz - 1| over the heights [-].
+    pub max_relative_error: f64,
+    /// Chain mean forces at each height [N].
+    pub mean_forces: Vec<f64>,
+    /// Chain contact times at each height [s].
+    pub contact_times: Vec<f64>,
+}
+
+/// Supp. Fig. 5: cold mean force against Hertz's over `heights` for each of `kappas`.
+pub fn calibrate_kappa(
+    params: &ChainParams,
+    num: &Numerics,
+    kappas: &[f64],
+    heights: &[f64],
+) -> Result<Vec<KappaPoint>> {
+    let runs: Vec<(ChainParams, f64, bool)> = kappas
+        .iter()
+        .flat_map(|&kappa| {
+            let p = ChainParams { kappa, ..*params };
+            heights.iter().map(move |&h| (p, h, false))
+        })
+        .collect();
+    let results = run_all("calibrate-kappa: impacts", num, &runs)?;
+    Ok(kappas
+        .iter()
+        .zip(results.chunks(heights.len()))
+        .map(|(&kappa, rs)| {
+            let mut residual = 0.0;
+            let mut max_rel: f64 = 0.0;
+            for r in rs {
+                let hertz = params
+                    .sphere
+                    .hertz_mean_force(impact_speed(r.drop_height, params.gravity));
+                residual += (r.mean_force - hertz).powi(2);
+                max_rel = max_rel.max((r.mean_force / hertz - 1.0).abs());
+            }
+            KappaPoint {
+                kappa,
+                residual,
+                max_relative_error: max_rel,
+                mean_forces: rs.iter().map(|r| r.mean_force).collect(),
+                contact_times: rs.iter().map(|r| r.contact_time).collect(),
+            }
+        })
+        .collect())
+}
+
+/// The kappa of least residual, refined by a parabola through it and its neighbours [N].
+pub fn best_kappa(points: &[KappaPoint]) -> Option<f64> {
+    let (i, _) = points
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual))?;
+    if i == 0 || i + 1 == points.len() {
+        return Some(points[i].kappa);
+    }
+    let (x0, x1, x2) = (points[i - 1].kappa, points[i].kappa, points[i + 1].kappa);
+    let (y0, y1, y2) = (
+        points[i - 1].residual,
+        points[i].residual,
+        points[i + 1].residual,
+    );
+    let denom = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / denom;
+    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / denom;
+    if a > 0.0 {
+        Some((-b / (2.0 * a)).clamp(x0, x2))
+    } else {
+        Some(x1)
+    }
+}
+
+/// One N of Supp. Fig. 6c-d.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConvergePoint {
+    /// Number of masses N.
+    pub n: usize,
+    /// Energy lost on the cold plate [J].
+    pub energy_loss: f64,
+    /// Energy injected on the hot plate [J].
+    pub energy_injection: f64,
+    /// Hot gap frequency [Hz].
+    pub gap_frequency: Option<f64>,
+    /// Hot maximum gap [m].
+    pub max_gap: f64,
+    /// Hot rebound height [m].
+    pub rebound_hot: f64,
+    /// Cold rebound height [m].
+    pub rebound_cold: f64,
+}
+
+/// Supp. Fig. 6: loss, injection, gap frequency and maximum gap at the plan's height for each N.
+pub fn converge(
+    params: &ChainParams,
+    num: &Numerics,
+    plan: &ConvergePlan,
+) -> Result<Vec<ConvergePoint>> {
+    let height = plan.height;
+    let runs: Vec<(ChainParams, f64, bool)> = plan
+        .ns
+        .iter()
+        .flat_map(|&n| {
+            let p = ChainParams { n, ..*params };
+            [(p, height, false), (p, height, true)]
+        })
+        .collect();
+    let results = run_all("converge: impacts", num, &runs)?;
+    let mg = params.sphere.mass * params.gravity;
+    Ok(results
+        .chunks(2)
+        .map(|pair| {
+            let (cold, hot) = (&pair[0], &pair[1]);
+            ConvergePoint {
+                n: cold.n,
+                energy_loss: mg * (height - cold.rebound_height),
+                energy_injection: mg * (hot.rebound_height - cold.rebound_height),
+                gap_frequency: hot.gap_frequency,
+                max_gap: hot.max_gap,
+                rebound_hot: hot.rebound_height,
+                rebound_cold: cold.rebound_height,
+            }
+        })
+        .collect())
+}
+
+/// One setting of the speed-accuracy trade.
+#[derive(Debug, Clone, Serialize)]
+pub struct TradeoffRow {
+    /// Stepper name.
+    pub stepper: &'static str,
+    /// Number of masses N.
+    pub n: usize,
+    /// Time step [s].
+    pub dt: f64,
+    /// Whether the step was chosen automatically (the default settings).
+    pub automatic: bool,
+    /// Wall time of the hot impact [s].
+    pub wall_seconds: f64,
+    /// Outer steps of the hot impact.
+    pub steps: u64,
+    /// Hot rebound height [m].
+    pub rebound_height: f64,
+    /// Relative error of the hot rebound height against the reference [-].
+    pub rebound_error: f64,
+    /// Energy injected (hot minus cold rebound, times M g) [J].
+    pub energy_injection: f64,
+    /// Relative error of the energy injection against the reference [-].
+    pub injection_error: f64,
+    /// Reference wall time over this row's wall time [-].
+    pub speedup: f64,
+}
+
+/// The reference of the trade: explicit stepper, dt = 1e-8 s, N = 201.
+pub const REFERENCE_DT: f64 = 1e-8;
+
+/// A setting of the trade that the stepper refused, with the reason.
+#[derive(Debug, Clone, Serialize)]
+pub struct RefusedSetting {
+    /// Stepper name.
+    pub stepper: &'static str,
+    /// Number of masses N.
+    pub n: usize,
+    /// Time step asked for [s].
+    pub dt: Option<f64>,
+    /// Why it was refused.
+    pub reason: String,
+}
+
+/// The speed-accuracy trade of one hot impact at the plan's height: each (stepper, N, dt) setting
+/// (dt `None` = automatic) against the reference. Runs one after another so wall times are
+/// comparable. The first row is the reference itself; settings whose step the stepper refuses
+/// as unstable are listed apart.
+pub fn tradeoff(
+    params: &ChainParams,
+    plan: &TradeoffPlan,
+) -> Result<(Vec<TradeoffRow>, Vec<RefusedSetting>)> {
+    let (height, settings) = (plan.height, &plan.settings);
+    let mut refused = Vec::new();
+    let reference = (Stepper::Explicit, 201usize, Some(REFERENCE_DT));
+    let mut rows: Vec<TradeoffRow> = Vec::new();
+    let mg = params.sphere.mass * params.gravity;
+    let mut reference_row: Option<(f64, f64, f64)> = None; // rebound, injection, wall
+    let pb = crate::progress::start(settings.len() as u64 + 1, "tradeoff: settings");
+    for &(stepper, n, dt) in std::iter::once(&reference).chain(settings.iter()) {
+        pb.inc(1);
+        let p = ChainParams { n, ..*params };
+        let num = Numerics {
+            stepper,
+            dt,
+            ..Numerics::default()
+        };
+        let (hot, cold) = match (
+            impact(&p, &num, height, true),
+            impact(&p, &num, height, false),
+        ) {
+            (Ok(h), Ok(c)) => (h, c),
+            (Err(e @ Error::UnstableStep { .. }), _) | (_, Err(e @ Error::UnstableStep { .. }))
+                if !rows.is_empty() =>
+            {
+                refused.push(RefusedSetting {
+                    stepper: stepper.name(),
+                    n,
+                    dt,
+                    reason: e.to_string(),
+                });
+                continue;
+            }
+            (Err(e), _) | (_, Err(e)) => return Err(e),
+        };
+        let injection = mg * (hot.rebound_height - cold.rebound_height);
+        let (ref_reb, ref_inj, ref_wall) =
+            *reference_row.get_or_insert((hot.rebound_height, injection, hot.wall_seconds));
+        rows.push(TradeoffRow {
+            stepper: stepper.name(),
+            n,
+            dt: hot.dt,
+            automatic: dt.is_none(),
+            wall_seconds: hot.wall_seconds,
+            steps: hot.steps,
+            rebound_height: hot.rebound_height,
+            rebound_error: (hot.rebound_height / ref_reb - 1.0).abs(),
+            energy_injection: injection,
+            injection_error: (injection / ref_inj - 1.0).abs(),
+            speedup: ref_wall / hot.wall_seconds,
+        });
+    }
+    Ok((rows, refused))
+}
+
+/// Result of [`calibrate_alpha`].
+#[derive(Debug, Clone, Serialize)]
+pub struct AlphaCalibration {
+    /// Target steady bounce height [m].
+    pub steady_height: f64,
+    /// Tolerance on the height [m].
+    pub tolerance: f64,
+    /// Build-up rate at the centre (in log) of `alpha_range` [Pa/s].
+    pub best_alpha: f64,
+    /// Equilibrium height with `best_alpha` [m].
+    pub equilibrium_height: Option<f64>,
+    /// Whether `equilibrium_height` is within `tolerance` of the target.
+    pub within_tolerance: bool,
+    /// Range of alpha whose equilibrium lies within the tolerance of the target [Pa/s].
+    pub alpha_range: [f64; 2],
+    /// Gap cycles of the hot impact from the target height with `best_alpha`.
+    pub gap_cycles: usize,
+    /// Drop heights of the local sweep each alpha is judged on [m].
+    pub heights: Vec<f64>,
+}
+
+/// Equilibrium height [m] for build-up rate `alpha` over `heights`: the first height where the
+/// hot rebound falls below the drop height (injection below loss, since
+/// M g (H_hot - H_cold) - M g (H - H_cold) = M g (H_hot - H)), interpolated.
+fn equilibrium_for_alpha(
+    params: &ChainParams,
+    num: &Numerics,
+    heights: &[f64],
+    alpha: f64,
+) -> Result<Option<f64>> {
+    let p = ChainParams { alpha, ..*params };
+    let runs: Vec<(ChainParams, f64, bool)> = heights.iter().map(|&h| (p, h, true)).collect();
+    let surplus: Vec<f64> = run_all("calibrate-alpha: impacts", num, &runs)?
+        .iter()
+        .map(|r| r.rebound_height - r.drop_height)
+        .collect();
+    Ok((0..heights.len() - 1).find_map(|i| {
+        let (a, b) = (surplus[i], surplus[i + 1]);
+        (a > 0.0 && b <= 0.0).then(|| heights[i] + a / (a - b) * (heights[i + 1] - heights[i]))
+    }))
+}
+
+/// Finds the build-up rate alpha [Pa/s] within the plan's bracket that puts the equilibrium
+/// bounce height at its `steady_height` [m], judged on a local sweep of 31 drop heights from 2/3 to 3/2
+/// of the target. The equilibrium grows with alpha but in steps (the hot response jumps as the
+/// gap cycles rearrange), so bisection finds the range of alphas whose equilibrium lies within
+/// `tolerance` of the target, and the answer is the range's geometric centre, checked.
+pub fn calibrate_alpha(
+    params: &ChainParams,
+    num: &Numerics,
+    plan: &AlphaPlan,
+) -> Result<AlphaCalibration> {
+    let (steady_height, tolerance) = (plan.steady_height, plan.tolerance);
+    let bracket = (plan.alpha_from, plan.alpha_to);
+    crate::error::check_range("steady_height", steady_height, 1e-3, 1.0)?;
+    crate::error::check_range("tolerance", tolerance, 1e-6, 0.2 * steady_height)?;
+    let (lo, hi) = bracket;
+    if !(lo > 0.0 && hi > lo && hi <= 1e13) {
+        return Err(Error::invalid(
+            "alpha_from/alpha_to",
+            format!("{lo}..{hi}"),
+            "0 < alpha_from < alpha_to <= 1e13 [Pa/s]",
+        ));
+    }
+    let heights = log_space(steady_height / 1.5, steady_height * 1.5, 31)?;
+    let (h_min, h_max) = (heights[0], heights[heights.len() - 1]);
+    // Equilibrium as a number: below the range if none crossed because all lose, above if all gain.
+    let eq = |alpha: f64| -> Result<f64> {
+        Ok(match equilibrium_for_alpha(params, num, &heights, alpha)? {
+            Some(h) => h,
+            None => {
+                let p = ChainParams { alpha, ..*params };
+                if impact(&p, num, h_min, true)?.rebound_height > h_min {
+                    f64::INFINITY
+                } else {
+                    0.0
+                }
+            }
+        })
+    };
+    // Bisection in log alpha for eq(alpha) crossing `level`; returns the final bracket.
+    let bisect = |level: f64| -> Result<((f64, f64), (f64, f64))> {
+        let (mut a, mut b) = (lo, hi);
+        let (mut ea, mut eb) = (eq(a)?, eq(b)?);
+        if ea > level || eb < level {
+            return Err(Error::invalid(
+                "alpha_from/alpha_to",
+                format!("{lo:e}..{hi:e}"),
+                &format!(
+                    "a bracket whose equilibrium heights ({ea:.4} m, {eb:.4} m) enclose {level:.4} m \
+                     (searched over {h_min:.4}-{h_max:.4} m)"
+                ),
+            ));
+        }
+        while (b / a).ln() > 2e-3 {
+            let m = (a * b).sqrt();
+            let em = eq(m)?;
+            if em < level {
+                (a, ea) = (m, em);
+            } else {
+                (b, eb) = (m, em);
+            }
+        }
+        Ok(((a, ea), (b, eb)))
+    };
+    // The range first; the answer is its centre (in log alpha), away from the jumps at its ends
+    // where the equilibrium depends on the sweep's grid.
+    let range_lo = bisect(steady_height - tolerance)?.1.0;
+    let range_hi = bisect(steady_height + tolerance)?.0.0;
+    let best = (range_lo * range_hi).sqrt();
+    let best_eq = eq(best)?;
+    let p = ChainParams {
+        alpha: best,
+        ..*params
+    };
+    Ok(AlphaCalibration {
+        steady_height,
+        tolerance,
+        best_alpha: best,
+        equilibrium_height: best_eq.is_finite().then_some(best_eq).filter(|h| *h > 0.0),
+        within_tolerance: (best_eq - steady_height).abs() <= tolerance,
+        alpha_range: [range_lo, range_hi],
+        gap_cycles: impact(&p, num, steady_height, true)?.gap_cycles,
+        heights,
+    })
+}

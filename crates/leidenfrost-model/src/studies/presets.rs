@@ -1,0 +1,173 @@
+//! The studies' designs as the paper ran them (or as this project reproduces them): drop
+//! heights, grids and plans. The command line and the examples both start from these.
+
+use crate::chain::Stepper;
+use crate::error::{Error, Result, check_count, check_range};
+use crate::grid::{lin_space, log_space};
+
+/// Drop heights of Fig. 4d: `points` heights from `from` to `to` [m], log-spaced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepPlan {
+    /// Lowest drop height [m].
+    pub from: f64,
+    /// Highest drop height [m].
+    pub to: f64,
+    /// Number of heights [-].
+    pub points: usize,
+}
+
+impl Default for SweepPlan {
+    /// 2 mm to 10 cm, 40 heights: the range of Fig. 4d.
+    fn default() -> Self {
+        SweepPlan {
+            from: 0.002,
+            to: 0.1,
+            points: 40,
+        }
+    }
+}
+
+impl SweepPlan {
+    /// The heights [m]; refuses a plan outside 0 < from < to <= 100 m or fewer than 2 points.
+    pub fn heights(&self) -> Result<Vec<f64>> {
+        check_range("from", self.from, 1e-9, 100.0)?;
+        check_range("to", self.to, 1e-9, 100.0)?;
+        if self.to <= self.from {
+            return Err(Error::invalid(
+                "to",
+                self.to,
+                &format!("above from = {} m", self.from),
+            ));
+        }
+        check_count("points", self.points as u64, 2, 100_000)?;
+        log_space(self.from, self.to, self.points)
+    }
+}
+
+/// Supp. Fig. 5: the kappas tried, and the drop heights (the experiments' 0.4 mm to 20 cm) at
+/// which each is judged against Hertz's mean force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KappaPlan {
+    /// Smallest kappa tried [N].
+    pub kappa_from: f64,
+    /// Largest kappa tried [N].
+    pub kappa_to: f64,
+    /// Number of kappas tried, evenly spaced [-].
+    pub kappas: usize,
+    /// Lowest drop height [m].
+    pub height_from: f64,
+    /// Highest drop height [m].
+    pub height_to: f64,
+    /// Number of drop heights, log-spaced [-].
+    pub heights: usize,
+}
+
+impl Default for KappaPlan {
+    fn default() -> Self {
+        KappaPlan {
+            kappa_from: 0.2,
+            kappa_to: 1.6,
+            kappas: 15,
+            height_from: 4e-4,
+            height_to: 0.2,
+            heights: 12,
+        }
+    }
+}
+
+impl KappaPlan {
+    /// The kappas [N]; refuses anything but 0 < kappa_from < kappa_to and at least 2 kappas.
+    pub fn kappa_grid(&self) -> Result<Vec<f64>> {
+        check_range("kappa_from", self.kappa_from, 1e-9, 1e9)?;
+        check_range("kappa_to", self.kappa_to, 1e-9, 1e9)?;
+        if self.kappa_to <= self.kappa_from {
+            return Err(Error::invalid(
+                "kappa_to",
+                self.kappa_to,
+                &format!("above kappa_from = {} N", self.kappa_from),
+            ));
+        }
+        check_count("kappas", self.kappas as u64, 2, 10_000)?;
+        Ok(lin_space(self.kappa_from, self.kappa_to, self.kappas))
+    }
+
+    /// The drop heights [m].
+    pub fn height_grid(&self) -> Result<Vec<f64>> {
+        check_count("heights", self.heights as u64, 2, 10_000)?;
+        log_space(self.height_from, self.height_to, self.heights)
+    }
+}
+
+/// Supp. Fig. 6: the numbers of masses compared, at one drop height.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvergePlan {
+    /// Numbers of masses N [-].
+    pub ns: Vec<usize>,
+    /// Drop height [m].
+    pub height: f64,
+}
+
+impl Default for ConvergePlan {
+    fn default() -> Self {
+        ConvergePlan {
+            ns: vec![11, 21, 51, 101, 201, 401],
+            height: 0.035,
+        }
+    }
+}
+
+/// The speed-accuracy trade of one hot impact: settings (stepper, N, dt; `None` = automatic)
+/// measured against the explicit dt = 1e-8 s, N = 201 reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TradeoffPlan {
+    /// Drop height [m].
+    pub height: f64,
+    /// The settings, in order.
+    pub settings: Vec<(Stepper, usize, Option<f64>)>,
+}
+
+impl Default for TradeoffPlan {
+    /// The default settings, explicit steps near its limit, implicit steps from 1e-7 to 1e-5 s
+    /// (the last beyond the compressed chain's limit, to show the refusal), and the automatic
+    /// step at N = 51, 101, 401.
+    fn default() -> Self {
+        let mut settings = vec![(Stepper::Implicit, 201, None)];
+        for dt in [2e-8, 3e-8, 5e-8] {
+            settings.push((Stepper::Explicit, 201, Some(dt)));
+        }
+        for dt in [1e-7, 3e-7, 1e-6, 3e-6, 1e-5] {
+            settings.push((Stepper::Implicit, 201, Some(dt)));
+        }
+        for n in [51, 101, 401] {
+            settings.push((Stepper::Implicit, n, None));
+        }
+        TradeoffPlan {
+            height: 0.035,
+            settings,
+        }
+    }
+}
+
+/// The search of `calibrate_alpha`: the steady height to reproduce and the bracket searched.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AlphaPlan {
+    /// Measured steady bounce height [m] (the experiments: 3.5 cm).
+    pub steady_height: f64,
+    /// Heights within this distance of the target count as the same answer [m].
+    pub tolerance: f64,
+    /// Smallest alpha searched [Pa/s].
+    pub alpha_from: f64,
+    /// Largest alpha searched [Pa/s].
+    pub alpha_to: f64,
+}
+
+impl Default for AlphaPlan {
+    fn default() -> Self {
+        AlphaPlan {
+            steady_height: 0.035,
+            tolerance: 1e-3,
+            alpha_from: 1e7,
+            alpha_to: 1e10,
+        }
+    }
+}

@@ -1,0 +1,159 @@
+//! Figures of the many-sphere world: Fig. 1a's top-down tracks.
+
+use super::*;
+use leidenfrost_world::plate::Plate;
+
+/// Pixel size of the top-down tracks figure.
+const TRACKS_SIZE: (u32, u32) = (900, 900);
+/// Background of the tracks' plotting area, dark as in the paper's Fig. 1a.
+const TRACKS_BACKGROUND: RGBColor = RGBColor(22, 22, 28);
+/// The plate's outline on the dark background.
+const PLATE_OUTLINE: RGBColor = RGBColor(190, 190, 190);
+/// Most tracks named in the legend of the tracks figure; more are drawn without one.
+const TRACKS_IN_LEGEND: usize = 10;
+
+/// Paper Fig. 1a: top-down tracks of spheres on the plate, as (sphere id, (x [m], y [m]) in
+/// time order), one colour per id (the recording's, [`crate::recording::sphere_color`]), each
+/// ending in a filled circle at its last point, with the plate's outline: a square of
+/// half-size `plate.radius` for a flat plate, a circle of that radius for a dish. Equal
+/// aspect, axes in cm.
+pub fn tracks(
+    path: &Path,
+    tracks: &[(usize, Vec<(f64, f64)>)],
+    plate: &Plate,
+    title: &str,
+) -> Result<()> {
+    let dish = plate.curvature_radius().is_some();
+    let drawn: Vec<(usize, Vec<(f64, f64)>)> = tracks
+        .iter()
+        .map(|(id, points)| {
+            let cm = points.iter().map(|(x, y)| (x * 1e2, y * 1e2));
+            (*id, drawable(cm, LIN, LIN))
+        })
+        .collect();
+    let r = plate.radius * 1e2;
+    let outline: Vec<(f64, f64)> = if !(r.is_finite() && r > 0.0) {
+        Vec::new()
+    } else if dish {
+        (0..=96)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 96.0;
+                (r * a.cos(), r * a.sin())
+            })
+            .collect()
+    } else {
+        vec![(-r, -r), (r, -r), (r, r), (-r, r), (-r, -r)]
+    };
+    // Half the span shown: everything drawn, centred on the plate, padded 5 %.
+    let reach = drawn
+        .iter()
+        .flat_map(|t| &t.1)
+        .chain(&outline)
+        .map(|p| p.0.abs().max(p.1.abs()))
+        .fold(0.0, f64::max);
+    let half = if reach > 0.0 { 1.05 * reach } else { 1.0 };
+    render(path, TRACKS_SIZE, |root| {
+        let area = root.titled(title, (FONT, MAIN.caption))?;
+        let mut c = equal_aspect_chart(&area, half, MAIN)?;
+        c.plotting_area().fill(&TRACKS_BACKGROUND)?;
+        axes(&mut c, "x [cm]", "y [cm]", MAIN)?;
+        c.draw_series(LineSeries::new(
+            outline.iter().copied(),
+            PLATE_OUTLINE.stroke_width(2),
+        ))?;
+        for (id, points) in &drawn {
+            let [r, g, b] = crate::recording::sphere_color(*id);
+            let style = Style::line(RGBColor(r, g, b), true);
+            let series = c.draw_series(
+                std::iter::once(
+                    PathElement::new(points.clone(), style.color.stroke_width(2)).into_dyn(),
+                )
+                .chain(
+                    points
+                        .last()
+                        .map(|&p| Circle::new(p, 6, style.marker()).into_dyn()),
+                ),
+            )?;
+            if drawn.len() <= TRACKS_IN_LEGEND {
+                series.label(format!("sphere {id}")).legend(style.legend());
+            }
+        }
+        if !drawn.is_empty() && drawn.len() <= TRACKS_IN_LEGEND {
+            legend(&mut c, SeriesLabelPosition::UpperRight, MAIN)?;
+        }
+        Ok(())
+    })
+}
+
+/// A chart on `area` (no caption; label areas as in `look`) whose axes span at least
+/// `-half..half` each, widened along one so that a unit is as long on both.
+fn equal_aspect_chart<'a, 'b>(
+    area: &'a Area<'b>,
+    half: f64,
+    look: Look,
+) -> DrawResult<Chart<'a, 'b, RangedCoordf64, RangedCoordf64>> {
+    let build = |x: Range<f64>, y: Range<f64>| {
+        ChartBuilder::on(area)
+            .margin(look.margin)
+            .x_label_area_size(look.x_area)
+            .y_label_area_size(look.y_area)
+            .right_y_label_area_size(look.right_area)
+            .build_cartesian_2d(x, y)
+    };
+    // Building without a caption draws nothing, so a first chart can measure the plotting area.
+    let (w, h) = build(0.0..1.0, 0.0..1.0)?.plotting_area().dim_in_pixel();
+    let aspect = w.max(1) as f64 / h.max(1) as f64;
+    let (hx, hy) = if aspect >= 1.0 {
+        (half * aspect, half)
+    } else {
+        (half, half / aspect)
+    };
+    Ok(build(-hx..hx, -hy..hy)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fresh temporary PNG path for `name`.
+    fn temp_png(name: &str) -> std::path::PathBuf {
+        std::env::temp_dir().join(format!(
+            "leidenfrost-plot-{name}-{}.png",
+            std::process::id()
+        ))
+    }
+
+    /// Checks `path` is a PNG, then removes it.
+    fn assert_png(path: &Path) {
+        let bytes = std::fs::read(path).expect("figure written");
+        std::fs::remove_file(path).expect("figure removed");
+        assert!(bytes.starts_with(&[0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n']));
+    }
+
+    #[test]
+    fn tracks_writes_png() {
+        let track = |id: usize, phase: f64| {
+            let points = (0..200)
+                .map(|i| {
+                    let a = phase + i as f64 * 0.05;
+                    (0.03 * a.cos() + 0.01 * id as f64, 0.02 * (1.3 * a).sin())
+                })
+                .collect();
+            (id, points)
+        };
+        let tracks = [track(0, 0.0), track(1, 1.0), track(2, 2.5), (3, Vec::new())];
+        for (shape, name) in [
+            (leidenfrost_world::plate::PlateShape::Flat, "tracks-flat"),
+            (leidenfrost_world::plate::PlateShape::Dish, "tracks-dish"),
+        ] {
+            let plate = Plate {
+                shape,
+                radius: 0.05,
+                ..Plate::default()
+            };
+            let path = temp_png(name);
+            super::tracks(&path, &tracks, &plate, "Fig. 1a: test").unwrap();
+            assert_png(&path);
+        }
+    }
+}

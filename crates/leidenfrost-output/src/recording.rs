@@ -1,0 +1,549 @@
+//! Rerun recordings (`.rrd`) of whole many-sphere runs, on a `sim_time` timeline [s].
+//!
+//! Entities, with lengths in metres and z up (the plate surface is z = 0 at its centre):
+//!
+//! - `world/plate` (static): a thin box under a flat plate, or a grid of a dish's spherical cap;
+//!   `world/plate/rim` (static) the rim wall's outline. Reddish on a hot plate, grey on a cold one.
+//! - `world/spheres`: every sphere's centre, with its radius and colour.
+//! - `world/tracks/{id}`: each sphere's trail over the last `trail_seconds`.
+//! - `top/plate` (static), `top/tracks` and `top/spheres`: the same seen from above, for a 2-D
+//!   view. A 2-D view's y axis points down, so these hold (x, -y): the view then shows the plate
+//!   as from above, with x to the right and y up, like the 3-D view from the top.
+//! - `plots/height/{id}`: height of each sphere's bottom above z = 0 (centre z - radius) [m].
+//! - `plots/impact_energy/{id}`: kinetic energy change of each impact [μJ], at its start.
+//! - `plots/gap/{id}` [μm] and `plots/pressure/{id}` [kPa]: chain detail of a sphere.
+//!
+//! The file is written to a temporary path beside the target (named as [`crate::files`] names
+//! its temporary files) and renamed in [`Recorder::finish`], so a file at the target path is
+//! always complete; a recorder dropped without `finish` removes its temporary file. A
+//! [`Recorder`] is a world [`Observer`]: it records the run it observes.
+
+use leidenfrost_model::error::{Error, Result, check_range};
+use leidenfrost_world::plate::Plate;
+use leidenfrost_world::sim::{ChainSample, ImpactRow, Observer};
+use rerun::{
+    Boxes3D, Color, FillMode, LineStrips2D, LineStrips3D, Points2D, Points3D, Radius,
+    RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, SeriesPoints, TimeColumn,
+    ViewCoordinates,
+};
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+
+/// Name of the recording's timeline [s].
+pub const TIMELINE: &str = "sim_time";
+
+/// Colours of spheres 0 to 9 (Tableau 10); later ids get hues a golden angle apart.
+const PALETTE: [[u8; 3]; 10] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [127, 127, 127],
+    [188, 189, 34],
+    [23, 190, 207],
+];
+/// Colour of a hot plate.
+const HOT_PLATE: [u8; 3] = [200, 70, 50];
+/// Colour of a cold plate.
+const COLD_PLATE: [u8; 3] = [150, 150, 155];
+/// Thickness of the box drawn under a flat plate, as a fraction of its half-size.
+const PLATE_THICKNESS: f64 = 0.02;
+/// Lines of the dish's grid across each direction.
+const DISH_GRID_LINES: usize = 12;
+/// Points along each line of the dish's grid and around its edge.
+const DISH_SEGMENTS: usize = 48;
+/// Vertical lines of a dish's rim wall.
+const RIM_POSTS: usize = 16;
+/// Width of trails and plate lines on screen [UI points].
+const LINE_RADIUS: f32 = 1.0;
+
+/// Records a run to an `.rrd` file; see the module docs for what goes where.
+pub struct Recorder {
+    /// The open stream; `None` once finished.
+    stream: Option<RecordingStream>,
+    /// The file being written.
+    temporary: PathBuf,
+    /// Where the file goes once complete.
+    path: PathBuf,
+    /// Sphere radii [m].
+    radii: Vec<f64>,
+    /// How long a trail reaches back [s].
+    trail_seconds: f64,
+    /// Each sphere's recent (t [s], centre [m]), oldest first.
+    trails: Vec<VecDeque<(f64, [f32; 3])>>,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("path", &self.path)
+            .field("temporary", &self.temporary)
+            .field("spheres", &self.radii.len())
+            .field("trail_seconds", &self.trail_seconds)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The colour of sphere `id`, as RGB; shared by the recording and [`crate::plot::tracks`].
+pub fn sphere_color(id: usize) -> [u8; 3] {
+    if let Some(c) = PALETTE.get(id) {
+        return *c;
+    }
+    // Golden-angle hues, at a saturation and value that read on light and dark backgrounds.
+    let hue = (id as f64 * 0.618_033_988_749_895).fract() * 6.0;
+    let (s, v) = (0.75, 0.85);
+    let c = v * s;
+    let x = c * (1.0 - (hue % 2.0 - 1.0).abs());
+    let (r, g, b) = match hue as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = v - c;
+    [r, g, b].map(|u| ((u + m) * 255.0).round() as u8)
+}
+
+fn color(id: usize) -> Color {
+    let [r, g, b] = sphere_color(id);
+    Color::from_rgb(r, g, b)
+}
+
+/// A rerun error as this crate's I/O error on `path`.
+fn rerun_error(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::io(path, std::io::Error::other(e.to_string()))
+}
+
+impl Recorder {
+    /// Creates `path` (an `.rrd` file; written beside it first, see the module docs), logs the
+    /// plate statically and gives each sphere (radii [m]) its colour. Trails reach back
+    /// `trail_seconds` [s] (0.42 in the paper's Fig. 1a).
+    pub fn create(
+        path: &Path,
+        plate: &Plate,
+        radii: &[f64],
+        trail_seconds: f64,
+    ) -> Result<Recorder> {
+        check_range("plate radius", plate.radius, 1e-6, 1e3)?;
+        check_range("rim height", plate.rim_height, 0.0, 1e3)?;
+        if let Some(rc) = plate.curvature_radius()
+            && !(rc.is_finite() && rc > plate.radius)
+        {
+            return Err(Error::invalid(
+                "dish radius of curvature",
+                rc,
+                &format!("finite and above the plate radius {} m", plate.radius),
+            ));
+        }
+        for r in radii {
+            check_range("sphere radius", *r, 1e-9, 1e3)?;
+        }
+        check_range("trail seconds", trail_seconds, 0.0, 1e6)?;
+        if path.file_name().is_none() {
+            return Err(Error::invalid(
+                "recording path",
+                path.display(),
+                "a file path",
+            ));
+        }
+        let temporary = crate::files::temporary_path(path);
+
+        let stream = RecordingStreamBuilder::new("leidenfrost")
+            .enabled(true)
+            .save(&temporary)
+            .map_err(|e| rerun_error(&temporary, e))?;
+        let recorder = Recorder {
+            stream: Some(stream),
+            temporary,
+            path: path.to_path_buf(),
+            radii: radii.to_vec(),
+            trail_seconds,
+            trails: vec![VecDeque::new(); radii.len()],
+        };
+        recorder.log_statics(plate)?;
+        Ok(recorder)
+    }
+
+    /// The open stream.
+    fn stream(&self) -> &RecordingStream {
+        self.stream
+            .as_ref()
+            .expect("the stream is open until finish")
+    }
+
+    /// Maps a rerun result to this crate's.
+    fn check<T>(&self, r: std::result::Result<T, impl std::fmt::Display>) -> Result<T> {
+        r.map_err(|e| rerun_error(&self.temporary, e))
+    }
+
+    /// The plate, the view coordinates and the plots' series styles.
+    fn log_statics(&self, plate: &Plate) -> Result<()> {
+        let rec = self.stream();
+        self.check(rec.log_static("world", &ViewCoordinates::RIGHT_HAND_Z_UP()))?;
+        let plate_color = {
+            let [r, g, b] = if plate.hot { HOT_PLATE } else { COLD_PLATE };
+            Color::from_rgb(r, g, b)
+        };
+        let line = Radius::new_ui_points(LINE_RADIUS);
+        let edge = plate_edge(plate, 0.0);
+        match plate.curvature_radius() {
+            None => {
+                let half = plate.radius as f32;
+                let thick = (PLATE_THICKNESS * plate.radius) as f32;
+                self.check(
+                    rec.log_static(
+                        "world/plate",
+                        &Boxes3D::from_centers_and_half_sizes(
+                            [(0.0, 0.0, -thick / 2.0)],
+                            [(half, half, thick / 2.0)],
+                        )
+                        .with_colors([plate_color])
+                        .with_fill_mode(FillMode::Solid),
+                    ),
+                )?;
+            }
+            Some(_) => {
+                let mut strips = dish_grid(plate);
+                strips.push(edge.clone());
+                self.check(
+                    rec.log_static(
+                        "world/plate",
+                        &LineStrips3D::new(strips)
+                            .with_colors([plate_color])
+                            .with_radii([line]),
+                    ),
+                )?;
+            }
+        }
+        if plate.rim_height > 0.0 {
+            self.check(
+                rec.log_static(
+                    "world/plate/rim",
+                    &LineStrips3D::new(rim(plate))
+                        .with_colors([plate_color])
+                        .with_radii([line]),
+                ),
+            )?;
+        }
+        let top_edge: Vec<[f32; 2]> = edge.iter().map(|p| [p[0], -p[1]]).collect();
+        self.check(
+            rec.log_static(
+                "top/plate",
+                &LineStrips2D::new([top_edge])
+                    .with_colors([plate_color])
+                    .with_radii([line]),
+            ),
+        )?;
+        for id in 0..self.radii.len() {
+            let name = format!("sphere {id}");
+            let c = color(id);
+            let lines = |unit: &str| {
+                SeriesLines::new()
+                    .with_colors([c])
+                    .with_names([format!("{name} [{unit}]")])
+            };
+            self.check(rec.log_static(format!("plots/height/{id}"), &lines("m")))?;
+            self.check(rec.log_static(format!("plots/gap/{id}"), &lines("μm")))?;
+            self.check(rec.log_static(format!("plots/pressure/{id}"), &lines("kPa")))?;
+            self.check(
+                rec.log_static(
+                    format!("plots/impact_energy/{id}"),
+                    &SeriesPoints::new()
+                        .with_colors([c])
+                        .with_names([format!("{name} [μJ]")]),
+                ),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// One frame at time `t` [s]: every sphere's centre [m] (z up; the plate surface is z = 0
+    /// at the centre), one per radius given to [`Recorder::create`].
+    pub fn frame(&mut self, t: f64, centres: &[[f64; 3]]) -> Result<()> {
+        if centres.len() != self.radii.len() {
+            return Err(Error::invalid(
+                "number of sphere centres",
+                centres.len(),
+                &format!("{} (one per sphere)", self.radii.len()),
+            ));
+        }
+        if !t.is_finite() {
+            return Err(Error::invalid("frame time", t, "finite"));
+        }
+        let since = t - self.trail_seconds;
+        for (trail, c) in self.trails.iter_mut().zip(centres) {
+            trail.push_back((t, c.map(|v| v as f32)));
+            while trail.front().is_some_and(|(s, _)| *s < since) {
+                trail.pop_front();
+            }
+        }
+
+        let rec = self.stream();
+        rec.set_duration_secs(TIMELINE, t);
+        let positions: Vec<[f32; 3]> = centres.iter().map(|c| c.map(|v| v as f32)).collect();
+        let radii: Vec<f32> = self.radii.iter().map(|r| *r as f32).collect();
+        let colors: Vec<Color> = (0..self.radii.len()).map(color).collect();
+        let labels: Vec<String> = (0..self.radii.len())
+            .map(|id| format!("sphere {id}"))
+            .collect();
+        self.check(
+            rec.log(
+                "world/spheres",
+                &Points3D::new(positions.iter().copied())
+                    .with_radii(radii.iter().copied())
+                    .with_colors(colors.iter().copied())
+                    .with_labels(labels.iter().cloned())
+                    .with_show_labels(false),
+            ),
+        )?;
+        let line = Radius::new_ui_points(LINE_RADIUS);
+        for (id, trail) in self.trails.iter().enumerate() {
+            let strip: Vec<[f32; 3]> = trail.iter().map(|(_, p)| *p).collect();
+            self.check(
+                rec.log(
+                    format!("world/tracks/{id}"),
+                    &LineStrips3D::new([strip])
+                        .with_colors([colors[id]])
+                        .with_radii([line]),
+                ),
+            )?;
+        }
+        let top = |p: &[f32; 3]| [p[0], -p[1]];
+        let strips: Vec<Vec<[f32; 2]>> = self
+            .trails
+            .iter()
+            .map(|trail| trail.iter().map(|(_, p)| top(p)).collect())
+            .collect();
+        self.check(
+            rec.log(
+                "top/tracks",
+                &LineStrips2D::new(strips)
+                    .with_colors(colors.iter().copied())
+                    .with_radii([line]),
+            ),
+        )?;
+        self.check(
+            rec.log(
+                "top/spheres",
+                &Points2D::new(positions.iter().map(top))
+                    .with_radii(radii.iter().copied())
+                    .with_colors(colors.iter().copied())
+                    .with_labels(labels)
+                    .with_show_labels(false),
+            ),
+        )?;
+        for (id, (c, r)) in centres.iter().zip(&self.radii).enumerate() {
+            self.check(rec.log(format!("plots/height/{id}"), &Scalars::new([c[2] - r])))?;
+        }
+        Ok(())
+    }
+
+    /// One impact of sphere `id` starting at `t` [s] with its kinetic energy change [J]
+    /// (positive when injected), as a point of `plots/impact_energy/{id}` [μJ].
+    pub fn impact(&mut self, t: f64, id: usize, energy_change: f64) -> Result<()> {
+        self.check_id(id)?;
+        if !t.is_finite() {
+            return Err(Error::invalid("impact time", t, "finite"));
+        }
+        let rec = self.stream();
+        rec.set_duration_secs(TIMELINE, t);
+        self.check(rec.log(
+            format!("plots/impact_energy/{id}"),
+            &Scalars::new([energy_change * 1e6]),
+        ))
+    }
+
+    /// Chain detail of sphere `id`: (t [s], gap [m], pressure [Pa]) samples, as
+    /// `plots/gap/{id}` [μm] and `plots/pressure/{id}` [kPa]. Samples with a non-finite time
+    /// are left out.
+    pub fn chain_trace(&mut self, id: usize, samples: &[(f64, f64, f64)]) -> Result<()> {
+        self.check_id(id)?;
+        let samples: Vec<&(f64, f64, f64)> = samples.iter().filter(|s| s.0.is_finite()).collect();
+        if samples.is_empty() {
+            return Ok(());
+        }
+        let rec = self.stream();
+        let times = || TimeColumn::new_duration_secs(TIMELINE, samples.iter().map(|s| s.0));
+        for (entity, values) in [
+            (
+                format!("plots/gap/{id}"),
+                samples.iter().map(|s| s.1 * 1e6).collect::<Vec<f64>>(),
+            ),
+            (
+                format!("plots/pressure/{id}"),
+                samples.iter().map(|s| s.2 * 1e-3).collect(),
+            ),
+        ] {
+            let columns = self.check(Scalars::new(values).columns_of_unit_batches())?;
+            self.check(rec.send_columns(entity, [times()], columns))?;
+        }
+        Ok(())
+    }
+
+    fn check_id(&self, id: usize) -> Result<()> {
+        if id < self.radii.len() {
+            Ok(())
+        } else {
+            Err(Error::invalid(
+                "sphere id",
+                id,
+                &format!("0 to {}", self.radii.len().saturating_sub(1)),
+            ))
+        }
+    }
+
+    /// Flushes and closes the recording and moves it to its path; the file is complete
+    /// afterwards.
+    pub fn finish(mut self) -> Result<()> {
+        let stream = self.stream.take().expect("the stream is open until finish");
+        let flushed = stream.flush_blocking();
+        // Dropping the sink writes the footer; dropping the last handle joins the writer.
+        stream.finalize_deferred_sinks();
+        drop(stream);
+        if let Err(e) = flushed {
+            // Drop removes the temporary file.
+            return Err(rerun_error(&self.temporary, e));
+        }
+        std::fs::rename(&self.temporary, &self.path).map_err(|e| Error::io(&self.path, e))
+    }
+}
+
+/// The recorder as a world observer: frames at every track sample, impacts, chain traces.
+impl Observer for Recorder {
+    fn positions(&mut self, t: f64, centres: &[[f64; 3]]) -> Result<()> {
+        self.frame(t, centres)
+    }
+
+    fn impact(&mut self, row: &ImpactRow) -> Result<()> {
+        Recorder::impact(self, row.t, row.id, row.energy_change)
+    }
+
+    fn chain_trace(&mut self, id: usize, samples: &[ChainSample]) -> Result<()> {
+        Recorder::chain_trace(self, id, samples)
+    }
+}
+
+impl Drop for Recorder {
+    /// Without [`Recorder::finish`] (an error or a panic), closes the stream and removes the
+    /// temporary file, so no partial recording is left behind.
+    fn drop(&mut self) {
+        if let Some(stream) = self.stream.take() {
+            stream.finalize_deferred_sinks();
+            drop(stream);
+        }
+        if self.temporary.exists() {
+            let _ = std::fs::remove_file(&self.temporary);
+        }
+    }
+}
+
+/// The outline of the plate's edge at height `lift` [m] above its surface there: a square for a
+/// flat plate, a circle for a dish.
+fn plate_edge(plate: &Plate, lift: f64) -> Vec<[f32; 3]> {
+    let h = plate.radius;
+    match plate.curvature_radius() {
+        None => [(-h, -h), (h, -h), (h, h), (-h, h), (-h, -h)]
+            .iter()
+            .map(|&(x, y)| [x as f32, y as f32, lift as f32])
+            .collect(),
+        Some(_) => {
+            let z = plate.surface_height(h, 0.0) + lift;
+            (0..=DISH_SEGMENTS)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / DISH_SEGMENTS as f64;
+                    [(h * a.cos()) as f32, (h * a.sin()) as f32, z as f32]
+                })
+                .collect()
+        }
+    }
+}
+
+/// Lines of constant x and of constant y over a dish, within its rim radius.
+fn dish_grid(plate: &Plate) -> Vec<Vec<[f32; 3]>> {
+    let radius = plate.radius;
+    let mut strips = Vec::new();
+    for i in 1..DISH_GRID_LINES {
+        let u = radius * (2.0 * i as f64 / DISH_GRID_LINES as f64 - 1.0);
+        let reach = (radius * radius - u * u).max(0.0).sqrt();
+        let line: Vec<(f64, f64)> = (0..=DISH_SEGMENTS)
+            .map(|k| (u, reach * (2.0 * k as f64 / DISH_SEGMENTS as f64 - 1.0)))
+            .collect();
+        for swap in [false, true] {
+            strips.push(
+                line.iter()
+                    .map(|&(a, b)| {
+                        let (x, y) = if swap { (b, a) } else { (a, b) };
+                        let z = plate.surface_height(x, y);
+                        [x as f32, y as f32, z as f32]
+                    })
+                    .collect(),
+            );
+        }
+    }
+    strips
+}
+
+/// The rim wall: its top edge and posts down to the surface.
+fn rim(plate: &Plate) -> Vec<Vec<[f32; 3]>> {
+    let bottom = plate_edge(plate, 0.0);
+    let top = plate_edge(plate, plate.rim_height);
+    let posts: Vec<usize> = match plate.curvature_radius() {
+        // Corners and mid-sides of the square, from its outline's corners.
+        None => (0..4).collect(),
+        Some(_) => (0..RIM_POSTS)
+            .map(|k| k * DISH_SEGMENTS / RIM_POSTS)
+            .collect(),
+    };
+    let mut strips: Vec<Vec<[f32; 3]>> = posts.iter().map(|&k| vec![bottom[k], top[k]]).collect();
+    if plate.curvature_radius().is_none() {
+        // Mid-side posts of the square.
+        for k in 0..4 {
+            let mid = |e: &[[f32; 3]]| {
+                let (a, b) = (e[k], e[k + 1]);
+                [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, a[2]]
+            };
+            strips.push(vec![mid(&bottom), mid(&top)]);
+        }
+    }
+    strips.push(top);
+    strips
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colors_are_distinct() {
+        let colors: Vec<[u8; 3]> = (0..40).map(sphere_color).collect();
+        for (i, a) in colors.iter().enumerate() {
+            for b in &colors[i + 1..] {
+                assert_ne!(a, b);
+            }
+        }
+    }
+
+    #[test]
+    fn dish_grid_lies_on_the_cap_within_the_radius() {
+        let (rc, radius) = (0.8f64, 0.1);
+        let plate = Plate {
+            shape: leidenfrost_world::plate::PlateShape::Dish,
+            radius_of_curvature: rc,
+            radius,
+            ..Plate::default()
+        };
+        for strip in dish_grid(&plate) {
+            for p in strip {
+                let rho2 = (p[0] as f64).powi(2) + (p[1] as f64).powi(2);
+                assert!(rho2.sqrt() <= radius * (1.0 + 1e-6));
+                // On the cap, written independently: z = R_c - sqrt(R_c^2 - rho^2).
+                assert!((p[2] as f64 - (rc - (rc * rc - rho2).sqrt())).abs() < 1e-6);
+            }
+        }
+    }
+}

@@ -1,0 +1,840 @@
+//! The many-sphere world: rapier moves the spheres and resolves sphere-sphere collisions; each
+//! sphere-plate impact is a per-contact subsystem that owns the sphere's normal motion.
+//!
+//! [`World`] holds a run's state and advances it one world step at a time, stage by stage
+//! ([`World::step`]); [`run`] drives it to the end and reports to an [`Observer`].
+//!
+//! Gravity is applied by the world as half kicks around each rapier step (rapier runs without
+//! gravity), which makes free flights exact parabolas: velocity Verlet instead of rapier's
+//! symplectic Euler, whose position lags by g dt t / 2 and would bias impact speeds by ~1 %.
+
+mod contact;
+mod observer;
+
+pub use observer::{ChainSample, Collector, ImpactRow, Observer, TrackRow};
+
+use crate::plate::Plate;
+use crate::response::{MapSource, MapSpec, ResponseMap};
+use crate::scene::{Fidelity, Scene};
+use contact::{Contact, Normal};
+use leidenfrost_model::bounce::DEFAULT_REST_HEIGHT;
+use leidenfrost_model::chain::{ChainParams, ImpactConfig, ImpactRun, Numerics};
+use leidenfrost_model::error::{Error, Result, check_count, check_range};
+use leidenfrost_model::material::Sphere;
+use leidenfrost_model::progress;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rapier3d::prelude::*;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Outward normal speed that lifts a resting sphere off the plate (a collision) [m/s].
+const WAKE_SPEED: f64 = 1e-3;
+
+/// Sampling interval of chain traces of recorded spheres [s].
+const TRACE_INTERVAL: f64 = 2e-5;
+
+/// Most worker threads a run may ask for.
+pub const MAX_THREADS: u64 = 1024;
+
+/// Normal-response model of one sphere's impacts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Level {
+    /// The live chain model.
+    Chain,
+    /// The chain's response map.
+    Map,
+    /// A constant coefficient of restitution.
+    Restitution,
+}
+
+/// Summary of a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// Number of spheres.
+    pub spheres: usize,
+    /// Simulated time [s].
+    pub duration: f64,
+    /// Sphere-plate impacts completed.
+    pub impacts: usize,
+    /// Mean rebound height over the impacts, v_out^2 / 2g [m].
+    pub mean_bounce_height: f64,
+    /// Mean horizontal speed over the track samples [m/s].
+    pub mean_horizontal_speed: f64,
+    /// Largest horizontal speed in the track samples [m/s].
+    pub max_horizontal_speed: f64,
+    /// Fidelity asked for.
+    pub fidelity: Fidelity,
+    /// Spheres at each level: chain, map, restitution.
+    pub levels: [usize; 3],
+    /// Whether the response map came from the disk cache (None if no map was needed).
+    pub map_from_cache: Option<bool>,
+    /// Where the response map came from, with the reason of a rebuild (not in the JSON).
+    #[serde(skip)]
+    pub map_source: Option<MapSource>,
+    /// Map impacts outside the tabulated speed range (extrapolated at the end point's
+    /// restitution and contact time; widen `model.map_speed_range` if not 0).
+    pub map_extrapolated: usize,
+    /// Spheres at rest at the end.
+    pub resting: usize,
+    /// Spheres that left the plate over its edge and fell.
+    pub lost: usize,
+    /// Whether the run was interrupted before its duration.
+    pub interrupted: bool,
+    /// World steps taken.
+    pub steps: u64,
+    /// Wall-clock time [s].
+    pub wall_seconds: f64,
+    /// Simulated time over wall time [-].
+    pub realtime_factor: f64,
+}
+
+/// What a run asks for besides the scene.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Overrides the scene's fidelity.
+    pub fidelity: Option<Fidelity>,
+    /// Overrides the scene's duration [s].
+    pub duration: Option<f64>,
+    /// Worker threads for the contacts (0: all cores); the results do not depend on it.
+    pub threads: usize,
+    /// Set to stop the run early; the outputs are completed.
+    pub interrupt: Option<Arc<AtomicBool>>,
+    /// Directory of the response maps' disk cache; `None` builds maps in memory only.
+    pub cache_dir: Option<PathBuf>,
+}
+
+/// Everything a run produced, kept in memory ([`run_collected`]).
+pub struct RunOutput {
+    /// The summary.
+    pub summary: RunSummary,
+    /// Track samples.
+    pub tracks: Vec<TrackRow>,
+    /// Impacts.
+    pub impacts: Vec<ImpactRow>,
+}
+
+/// The level each sphere gets for a fidelity: `auto` is the response map (the chain's own
+/// response at a fraction of its cost), with the live chain for spheres whose gap and pressure
+/// the scene records.
+pub fn levels(fidelity: Fidelity, n: usize, traced: &[usize]) -> Vec<Level> {
+    (0..n)
+        .map(|i| match fidelity {
+            Fidelity::Chain => Level::Chain,
+            Fidelity::Map => Level::Map,
+            Fidelity::Restitution => Level::Restitution,
+            Fidelity::Auto if traced.contains(&i) => Level::Chain,
+            Fidelity::Auto => Level::Map,
+        })
+        .collect()
+}
+
+/// One sphere's bookkeeping beside its rapier body.
+struct Body {
+    handle: RigidBodyHandle,
+    level: Level,
+    /// Its own generator for the kicks (scene seed, stream = id): thread-count independent.
+    rng: ChaCha8Rng,
+    contact: Option<Contact>,
+    resting: bool,
+    lost: bool,
+    traced: bool,
+}
+
+/// Rapier's side of the world.
+struct Rapier {
+    world: PhysicsWorld,
+}
+
+/// A run in progress.
+pub struct World {
+    scene: Scene,
+    fidelity: Fidelity,
+    plate: Plate,
+    sphere: Sphere,
+    params: ChainParams,
+    numerics: Numerics,
+    /// World time step [s].
+    dt: f64,
+    /// Gravity [m/s^2], the scene's, shared by the flights and the chains.
+    g: f64,
+    pool: rayon::ThreadPool,
+    rapier: Rapier,
+    bodies: Vec<Body>,
+    levels: Vec<Level>,
+    map: Option<ResponseMap>,
+    map_source: Option<MapSource>,
+    /// Centres [m] and velocities [m/s] in f64, by sphere id.
+    centres: Vec<[f64; 3]>,
+    vels: Vec<[f64; 3]>,
+    /// (gap [m], normal velocity [m/s]) at the end of the last step.
+    prev: Vec<(f64, f64)>,
+    prev_centres: Vec<[f64; 3]>,
+    rows: Vec<TrackRow>,
+    t: f64,
+    steps: u64,
+    total_steps: u64,
+    next_track: f64,
+    impacts: usize,
+    bounce_height_sum: f64,
+    map_extrapolated: usize,
+    hspeed_sum: f64,
+    hspeed_max: f64,
+    hspeed_count: usize,
+    progress: progress::Bar,
+    wall: Instant,
+}
+
+/// Runs `scene` to its end (or until interrupted), reporting to `observer`.
+pub fn run(scene: &Scene, opts: &RunOptions, observer: &mut dyn Observer) -> Result<RunSummary> {
+    let mut world = World::new(scene, opts)?;
+    let mut interrupted = false;
+    while !world.is_finished() {
+        if opts
+            .interrupt
+            .as_ref()
+            .is_some_and(|flag| flag.load(Ordering::Relaxed))
+        {
+            interrupted = true;
+            break;
+        }
+        world.step(observer)?;
+    }
+    world.finish(observer, interrupted)
+}
+
+/// Runs `scene` keeping every track row and impact in memory.
+pub fn run_collected(scene: &Scene, opts: &RunOptions) -> Result<RunOutput> {
+    let mut collector = Collector::default();
+    let summary = run(scene, opts, &mut collector)?;
+    Ok(RunOutput {
+        summary,
+        tracks: collector.tracks,
+        impacts: collector.impacts,
+    })
+}
+
+impl World {
+    /// Sets up a run: validates the options, builds (or reads) the response map if a level
+    /// needs it, and places the spheres in a rapier world.
+    pub fn new(scene: &Scene, opts: &RunOptions) -> Result<World> {
+        let wall = Instant::now();
+        let fidelity = opts.fidelity.unwrap_or(scene.fidelity);
+        let duration = opts.duration.unwrap_or(scene.duration);
+        check_range("duration", duration, 1e-6, 1e5)?;
+        check_count("threads", opts.threads as u64, 0, MAX_THREADS)?;
+        let plate = scene.plate;
+        let sphere = scene.sphere;
+        let g = scene.gravity;
+        leidenfrost_model::chain::check_gravity(g)?;
+        let params = scene.model.chain_params(&sphere, g);
+        params.validate_for_impact()?;
+        let numerics = scene.model.numerics();
+        let dt = scene.world_step;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(opts.threads)
+            .build()
+            .map_err(|e| Error::Internal(format!("the thread pool could not start: {e}")))?;
+        let specs = scene.try_initial_spheres()?;
+        let n = specs.len();
+        let traced = &scene.output.trace_spheres;
+        let levels = levels(fidelity, n, traced);
+        let (map, map_source) = if levels.contains(&Level::Map) {
+            let spec = MapSpec {
+                params,
+                hot: plate.hot,
+                numerics,
+                points: scene.model.map_points,
+                speed_range: scene.model.map_speed_range,
+            };
+            let (map, source) = match &opts.cache_dir {
+                Some(dir) => ResponseMap::cached(dir, &spec)?,
+                None => (ResponseMap::build(&spec)?, MapSource::Built),
+            };
+            (Some(map), Some(source))
+        } else {
+            (None, None)
+        };
+
+        let mut rapier = Rapier::new(&plate, dt)?;
+        let r = sphere.radius();
+        let mut bodies = Vec::with_capacity(n);
+        for (id, s) in specs.iter().enumerate() {
+            let (x, y) = (s.position[0], s.position[1]);
+            let centre = [x, y, plate.surface_height(x, y) + s.position[2] + r];
+            let handle = rapier.add_sphere(centre, s.velocity, &sphere, scene);
+            let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
+            rng.set_stream(id as u64);
+            bodies.push(Body {
+                handle,
+                level: levels[id],
+                rng,
+                contact: None,
+                resting: false,
+                lost: false,
+                traced: traced.contains(&id),
+            });
+        }
+        let total_steps = (duration / dt).round().max(1.0) as u64;
+        let mut world = World {
+            scene: scene.clone(),
+            fidelity,
+            plate,
+            sphere,
+            params,
+            numerics,
+            dt,
+            g,
+            pool,
+            rapier,
+            bodies,
+            levels,
+            map,
+            map_source,
+            centres: vec![[0.0; 3]; n],
+            vels: vec![[0.0; 3]; n],
+            prev: vec![(f64::INFINITY, 0.0); n],
+            prev_centres: vec![[0.0; 3]; n],
+            rows: Vec::with_capacity(n),
+            t: 0.0,
+            steps: 0,
+            total_steps,
+            next_track: 0.0,
+            impacts: 0,
+            bounce_height_sum: 0.0,
+            map_extrapolated: 0,
+            hspeed_sum: 0.0,
+            hspeed_max: 0.0,
+            hspeed_count: 0,
+            progress: progress::start(total_steps, "run: world steps"),
+            wall,
+        };
+        world.read_state();
+        world.remember_gaps();
+        Ok(world)
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Whether the run has reached its duration.
+    pub fn is_finished(&self) -> bool {
+        self.steps >= self.total_steps
+    }
+
+    /// Where the response map came from, if the run needs one.
+    pub fn map_source(&self) -> Option<&MapSource> {
+        self.map_source.as_ref()
+    }
+
+    /// One world step, stage by stage.
+    pub fn step(&mut self, observer: &mut dyn Observer) -> Result<()> {
+        self.sample(observer)?;
+        self.move_bodies();
+        self.start_contacts()?;
+        self.advance_chains()?;
+        self.apply_contacts(observer)?;
+        self.write_state();
+        self.remember_gaps();
+        Ok(())
+    }
+
+    /// Stage 1: the track sample at the start of the step, when one is due.
+    fn sample(&mut self, observer: &mut dyn Observer) -> Result<()> {
+        if self.t + 1e-12 < self.next_track {
+            return Ok(());
+        }
+        self.rows.clear();
+        for (i, b) in self.bodies.iter().enumerate() {
+            if b.lost {
+                continue;
+            }
+            let (c, v) = (self.centres[i], self.vels[i]);
+            self.rows.push(TrackRow {
+                t: self.t,
+                id: i,
+                x: c[0],
+                y: c[1],
+                z: c[2],
+                vx: v[0],
+                vy: v[1],
+                vz: v[2],
+            });
+            let hs = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            self.hspeed_sum += hs;
+            self.hspeed_max = self.hspeed_max.max(hs);
+            self.hspeed_count += 1;
+        }
+        observer.tracks(self.t, &self.rows)?;
+        observer.positions(self.t, &self.centres)?;
+        self.next_track += self.scene.output.track_interval;
+        Ok(())
+    }
+
+    /// Stage 2: a half kick of gravity, rapier's drift and sphere-sphere collisions, a half kick.
+    fn move_bodies(&mut self) {
+        self.prev_centres.copy_from_slice(&self.centres);
+        let a = [0.0, 0.0, -self.g];
+        self.rapier.kick(&self.bodies, 0.5 * self.dt, a);
+        self.rapier.world.step();
+        self.rapier.kick(&self.bodies, 0.5 * self.dt, a);
+        self.steps += 1;
+        self.t = self.steps as f64 * self.dt;
+        self.progress.inc(1);
+        self.read_state();
+    }
+
+    /// Stage 3: rim walls, spheres lost over the edge, and new contacts: a sphere that crossed
+    /// into the plate while approaching starts one at the crossing, solved inside the step.
+    fn start_contacts(&mut self) -> Result<()> {
+        let r = self.sphere.radius();
+        let dt = self.dt;
+        let a_grav = [0.0, 0.0, -self.g];
+        for i in 0..self.bodies.len() {
+            let b = &mut self.bodies[i];
+            if b.lost {
+                continue;
+            }
+            let (c, v) = (&mut self.centres[i], &mut self.vels[i]);
+            // Only a sphere that was inside the wall can hit it; one that flew over stays out.
+            if self.plate.inside_wall(self.prev_centres[i], r) {
+                self.plate
+                    .rim_bounce(c, v, r, self.scene.contact.restitution);
+            }
+            if !self.plate.covers(*c) {
+                b.resting = false;
+                b.contact = None;
+                if c[2] < -1.0 {
+                    b.lost = true;
+                    self.rapier.world.bodies[b.handle].set_enabled(false);
+                }
+                continue;
+            }
+            if b.contact.is_some() || b.resting {
+                continue;
+            }
+            let (gap, nrm) = self.plate.gap_and_normal(*c, r);
+            if gap >= 0.0 {
+                continue;
+            }
+            let (g0, vn0) = self.prev[i];
+            let an = dot(a_grav, nrm);
+            let tau = crossing_time(g0, vn0, an, dt);
+            let v_cross = vn0 + an * tau;
+            if v_cross >= 0.0 {
+                // Pushed into the plate while moving away (a collision): put it back.
+                *c = self.plate.place(*c, r, 0.0);
+                continue;
+            }
+            let speed = -v_cross;
+            let normal = match b.level {
+                Level::Chain => {
+                    let mut cfg =
+                        ImpactConfig::from_speed(self.params, self.numerics, speed, self.plate.hot);
+                    cfg.trace_interval = b.traced.then_some(TRACE_INTERVAL);
+                    let run = ImpactRun::start(&cfg).map_err(|e| e.with_step_field("model.dt"))?;
+                    Normal::Chain(Box::new(run))
+                }
+                Level::Map => {
+                    let m = self
+                        .map
+                        .as_ref()
+                        .ok_or_else(|| Error::Internal("map level without a map".into()))?;
+                    if !m.covers(speed) {
+                        self.map_extrapolated += 1;
+                    }
+                    let (release_speed, contact_time) = m.response(speed);
+                    Normal::Timed {
+                        contact_time,
+                        release_speed,
+                    }
+                }
+                Level::Restitution => Normal::Timed {
+                    contact_time: self.sphere.hertz_contact_time(speed),
+                    release_speed: self.scene.model.restitution * speed,
+                },
+            };
+            b.contact = Some(Contact {
+                start: self.t - dt + tau,
+                v_in: speed,
+                normal,
+            });
+        }
+        Ok(())
+    }
+
+    /// Stage 4: live chains advance to the end of the step, in parallel; each is independent,
+    /// so the result does not depend on the number of threads.
+    fn advance_chains(&mut self) -> Result<()> {
+        let t = self.t;
+        let advance = |b: &mut Body| b.contact.as_mut().and_then(|c| c.advance_to(t).err());
+        let live = self
+            .bodies
+            .iter()
+            .filter(|b| b.contact.as_ref().is_some_and(Contact::is_live))
+            .count();
+        // Waking the pool costs more than one contact's step: go parallel from two up.
+        let failure = if live >= 2 {
+            let bodies = &mut self.bodies;
+            self.pool
+                .install(|| {
+                    bodies
+                        .par_iter_mut()
+                        .filter_map(advance)
+                        .collect::<Vec<_>>()
+                })
+                .into_iter()
+                .next()
+        } else {
+            self.bodies.iter_mut().find_map(advance)
+        };
+        match failure {
+            Some(e) => Err(e.with_step_field("model.dt")),
+            None => Ok(()),
+        }
+    }
+
+    /// Stage 5: contacts own the normal motion; finished ones release the sphere with its
+    /// kick; resting spheres stay pinned and slide against friction.
+    fn apply_contacts(&mut self, observer: &mut dyn Observer) -> Result<()> {
+        let r = self.sphere.radius();
+        let (dt, g, t) = (self.dt, self.g, self.t);
+        let a_grav = [0.0, 0.0, -g];
+        let kicks = self.scene.kicks;
+        let friction = self.scene.contact.friction;
+        let planar = self.scene.dimensions == 2;
+        for i in 0..self.bodies.len() {
+            let b = &mut self.bodies[i];
+            if b.lost {
+                continue;
+            }
+            let c = self.centres[i];
+            let (_, nrm) = self.plate.gap_and_normal(c, r);
+            let an = dot(a_grav, nrm);
+            let v = self.vels[i];
+            let vn = dot(v, nrm);
+            let vt = [v[0] - vn * nrm[0], v[1] - vn * nrm[1], v[2] - vn * nrm[2]];
+            if b.resting {
+                if vn > WAKE_SPEED {
+                    // Knocked off the plate by a collision: free again.
+                    b.resting = false;
+                    continue;
+                }
+                // Pinned to the plate along the normal; slides against Coulomb friction.
+                let speed = dot(vt, vt).sqrt();
+                let slowed = (speed - friction * g * dt).max(0.0);
+                let vt_rest = if speed > 0.0 {
+                    scale(vt, slowed / speed)
+                } else {
+                    vt
+                };
+                self.centres[i] = self.plate.place(c, r, 0.0);
+                self.vels[i] = vt_rest;
+                continue;
+            }
+            let Some(contact) = b.contact.as_ref() else {
+                continue;
+            };
+            let state = contact.state(t);
+            if !state.done {
+                self.centres[i] = self.plate.place(c, r, state.offset);
+                self.vels[i] = add(vt, scale(nrm, state.normal_speed));
+                continue;
+            }
+            // Release: fly the rest of the step ballistically along the normal.
+            let contact = b.contact.take().expect("checked above");
+            let tau = (t - state.end).max(0.0);
+            let gap = state.offset + state.normal_speed * tau + 0.5 * an * tau * tau;
+            let vn_out = state.normal_speed + an * tau;
+            let mut vt_out = scale(vt, kicks.retention);
+            if self.plate.hot && kicks.fraction > 0.0 {
+                let sigma = kicks.fraction * state.release_speed;
+                let (e1, e2) = tangent_basis(nrm);
+                let k1: f64 = StandardNormal.sample(&mut b.rng);
+                let k2: f64 = StandardNormal.sample(&mut b.rng);
+                let k2 = if planar { 0.0 } else { k2 };
+                vt_out = add(vt_out, add(scale(e1, sigma * k1), scale(e2, sigma * k2)));
+            }
+            let (v_in, start) = (contact.v_in, contact.start);
+            let done = contact.finish(self.sphere.mass)?;
+            let row = ImpactRow {
+                t: start,
+                id: i,
+                v_in,
+                v_out: state.release_speed,
+                energy_change: done.energy_change,
+                contact_time: done.contact_time,
+                mass: self.sphere.mass,
+            };
+            observer.impact(&row)?;
+            if b.traced && !done.trace.is_empty() {
+                observer.chain_trace(i, &done.trace)?;
+            }
+            self.impacts += 1;
+            self.bounce_height_sum += row.v_out * row.v_out / (2.0 * g);
+            // At rest once the rebound is below 0.1 mm, unless the hot plate is pumping it up.
+            let release = state.release_speed;
+            let gaining = self.plate.hot && release >= v_in;
+            if release * release / (2.0 * g) < DEFAULT_REST_HEIGHT && !gaining {
+                b.resting = true;
+                self.centres[i] = self.plate.place(c, r, 0.0);
+                self.vels[i] = vt_out;
+            } else {
+                self.centres[i] = self.plate.place(c, r, gap.max(0.0));
+                self.vels[i] = add(vt_out, scale(nrm, vn_out));
+            }
+        }
+        Ok(())
+    }
+
+    /// Stage 6: the f64 state back into rapier.
+    fn write_state(&mut self) {
+        let planar = self.scene.dimensions == 2;
+        for (i, b) in self.bodies.iter().enumerate() {
+            let body = &mut self.rapier.world.bodies[b.handle];
+            // A sphere held by the plate (in contact or resting) does not give way to a free
+            // one: rapier treats it as infinitely heavy in their collision.
+            body.set_dominance_group(if b.contact.is_some() || b.resting {
+                1
+            } else {
+                0
+            });
+            let (c, v) = (self.centres[i], self.vels[i]);
+            let y = if planar { 0.0 } else { c[1] };
+            let vy = if planar { 0.0 } else { v[1] };
+            body.set_translation(Vector::new(c[0] as f32, y as f32, c[2] as f32), true);
+            body.set_linvel(Vector::new(v[0] as f32, vy as f32, v[2] as f32), true);
+        }
+    }
+
+    fn read_state(&mut self) {
+        for (i, b) in self.bodies.iter().enumerate() {
+            let body = &self.rapier.world.bodies[b.handle];
+            let p = body.translation();
+            let u = body.linvel();
+            self.centres[i] = [p.x as f64, p.y as f64, p.z as f64];
+            self.vels[i] = [u.x as f64, u.y as f64, u.z as f64];
+        }
+    }
+
+    fn remember_gaps(&mut self) {
+        let r = self.sphere.radius();
+        for i in 0..self.bodies.len() {
+            let (gap, nrm) = self.plate.gap_and_normal(self.centres[i], r);
+            self.prev[i] = (gap, dot(self.vels[i], nrm));
+        }
+    }
+
+    /// Ends the run: the final positions to `observer`, and the summary.
+    pub fn finish(self, observer: &mut dyn Observer, interrupted: bool) -> Result<RunSummary> {
+        observer.positions(self.t, &self.centres)?;
+        let wall_seconds = self.wall.elapsed().as_secs_f64();
+        let count = |l: Level| self.levels.iter().filter(|x| **x == l).count();
+        Ok(RunSummary {
+            spheres: self.bodies.len(),
+            duration: self.t,
+            impacts: self.impacts,
+            mean_bounce_height: if self.impacts == 0 {
+                0.0
+            } else {
+                self.bounce_height_sum / self.impacts as f64
+            },
+            mean_horizontal_speed: if self.hspeed_count > 0 {
+                self.hspeed_sum / self.hspeed_count as f64
+            } else {
+                0.0
+            },
+            max_horizontal_speed: self.hspeed_max,
+            fidelity: self.fidelity,
+            levels: [
+                count(Level::Chain),
+                count(Level::Map),
+                count(Level::Restitution),
+            ],
+            map_from_cache: self.map_source.as_ref().map(|s| *s == MapSource::Cache),
+            map_source: self.map_source.clone(),
+            map_extrapolated: self.map_extrapolated,
+            resting: self.bodies.iter().filter(|b| b.resting && !b.lost).count(),
+            lost: self.bodies.iter().filter(|b| b.lost).count(),
+            interrupted,
+            steps: self.steps,
+            wall_seconds,
+            realtime_factor: self.t / wall_seconds.max(1e-12),
+        })
+    }
+}
+
+impl Rapier {
+    /// A world without gravity (the coupling applies it) holding the plate as a fixed collider
+    /// in a group the spheres do not collide with: rapier never forms a sphere-plate pair, the
+    /// coupling owns those.
+    fn new(plate: &Plate, dt: f64) -> Result<Rapier> {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        world.integration_parameters.dt = dt as f32;
+        // Reused contact points let small fast balls pass through each other.
+        world.integration_parameters.contact_recycling = false;
+        let plate_groups = InteractionGroups::new(PLATE, Group::NONE, InteractionTestMode::And);
+        world.insert_collider(plate_collider(plate)?.collision_groups(plate_groups), None);
+        Ok(Rapier { world })
+    }
+
+    /// Adds a sphere with its centre at `centre` [m] moving at `velocity` [m/s].
+    fn add_sphere(
+        &mut self,
+        centre: [f64; 3],
+        velocity: [f64; 3],
+        sphere: &Sphere,
+        scene: &Scene,
+    ) -> RigidBodyHandle {
+        let locked = if scene.dimensions == 2 {
+            LockedAxes::TRANSLATION_LOCKED_Y
+        } else {
+            LockedAxes::empty()
+        };
+        let body = RigidBodyBuilder::dynamic()
+            .translation(Vector::new(
+                centre[0] as f32,
+                centre[1] as f32,
+                centre[2] as f32,
+            ))
+            .linvel(Vector::new(
+                velocity[0] as f32,
+                velocity[1] as f32,
+                velocity[2] as f32,
+            ))
+            .locked_axes(locked)
+            .ccd_enabled(true)
+            .can_sleep(false);
+        let sphere_groups = InteractionGroups::new(SPHERES, SPHERES, InteractionTestMode::And);
+        let collider = ColliderBuilder::ball(sphere.radius() as f32)
+            .mass(sphere.mass as f32)
+            .restitution(scene.contact.restitution as f32)
+            .friction(scene.contact.friction as f32)
+            .collision_groups(sphere_groups);
+        self.world.insert(body, collider).0
+    }
+
+    /// Adds `a * h` [m/s] to the velocity of every sphere still in play.
+    fn kick(&mut self, bodies: &[Body], h: f64, a: [f64; 3]) {
+        for b in bodies {
+            if b.lost {
+                continue;
+            }
+            let body = &mut self.world.bodies[b.handle];
+            let v = body.linvel();
+            body.set_linvel(
+                Vector::new(
+                    v.x + (a[0] * h) as f32,
+                    v.y + (a[1] * h) as f32,
+                    v.z + (a[2] * h) as f32,
+                ),
+                true,
+            );
+        }
+    }
+}
+
+/// Collision group of the spheres.
+const SPHERES: Group = Group::GROUP_1;
+/// Collision group of the plate, which nothing collides with.
+const PLATE: Group = Group::GROUP_2;
+
+/// The plate as a rapier collider: a 1 cm thick cuboid under a flat plate, a triangle mesh of
+/// the spherical cap for a dish.
+fn plate_collider(plate: &Plate) -> Result<ColliderBuilder> {
+    let half = plate.radius as f32;
+    match plate.curvature_radius() {
+        None => {
+            Ok(ColliderBuilder::cuboid(half, half, 0.005)
+                .translation(Vector::new(0.0, 0.0, -0.005)))
+        }
+        Some(_) => {
+            let k = 48usize;
+            let mut vertices = Vec::with_capacity((k + 1) * (k + 1));
+            for i in 0..=k {
+                for j in 0..=k {
+                    let x = -plate.radius + 2.0 * plate.radius * i as f64 / k as f64;
+                    let y = -plate.radius + 2.0 * plate.radius * j as f64 / k as f64;
+                    let z = plate.surface_height(x, y);
+                    vertices.push(Vector::new(x as f32, y as f32, z as f32));
+                }
+            }
+            let at = |i: usize, j: usize| (i * (k + 1) + j) as u32;
+            let mut indices = Vec::with_capacity(2 * k * k);
+            for i in 0..k {
+                for j in 0..k {
+                    indices.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    indices.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+            ColliderBuilder::trimesh(vertices, indices)
+                .map_err(|e| Error::Internal(format!("the dish's mesh: {e:?}")))
+        }
+    }
+}
+
+/// Time in [0, dt] at which g0 + vn0 s + an s^2 / 2 first reaches zero (gap g0 > 0 closing).
+fn crossing_time(g0: f64, vn0: f64, an: f64, dt: f64) -> f64 {
+    if g0.is_nan() || g0 <= 0.0 || g0.is_infinite() {
+        return 0.0;
+    }
+    // Solve 0.5 an s^2 + vn0 s + g0 = 0 for the smallest positive root.
+    let (a, b, c) = (0.5 * an, vn0, g0);
+    let s = if a.abs() < 1e-300 {
+        if b < 0.0 { -c / b } else { dt }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc < 0.0 {
+            dt
+        } else {
+            // Numerically stable roots.
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            let roots = [q / a, if q != 0.0 { c / q } else { f64::INFINITY }];
+            roots
+                .into_iter()
+                .filter(|r| *r >= 0.0)
+                .fold(f64::INFINITY, f64::min)
+        }
+    };
+    s.clamp(0.0, dt)
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn scale(a: [f64; 3], k: f64) -> [f64; 3] {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+
+/// Two unit vectors spanning the plane normal to `n`; the first lies in the x-z plane.
+fn tangent_basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let e1 = {
+        let t = [n[2], 0.0, -n[0]];
+        let l = (t[0] * t[0] + t[2] * t[2]).sqrt();
+        if l > 1e-12 {
+            scale(t, 1.0 / l)
+        } else {
+            [1.0, 0.0, 0.0]
+        }
+    };
+    let e2 = [
+        n[1] * e1[2] - n[2] * e1[1],
+        n[2] * e1[0] - n[0] * e1[2],
+        n[0] * e1[1] - n[1] * e1[0],
+    ];
+    (e1, e2)
+}

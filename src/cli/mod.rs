@@ -1,0 +1,229 @@
+//! The subcommands: clap types, and argument -> library calls. Defaults come from the library
+//! (the paper's parameters, the studies' presets); no physics lives here.
+
+mod bounce;
+pub mod progress;
+mod run;
+mod single;
+
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::parser::ValueSource;
+use clap::{ArgMatches, Args, Parser, Subcommand};
+use leidenfrost::chain::{ChainParams, DEFAULT_ACCURACY, Numerics, Stepper};
+use leidenfrost::error::{Error, Result};
+use leidenfrost::material::{ContactArea, Sphere};
+
+/// Simulator of the elastic Leidenfrost effect: hydrogel spheres bouncing on a hot plate
+/// (Waitukaitis et al., Nature Physics 13, 1095 (2017)). SI units everywhere. Exit codes: 0
+/// success, 2 bad input, 1 a failure at run time.
+#[derive(Parser)]
+#[command(name = "leidenfrost", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Run a many-sphere scene (Fig. 1a): rapier world with the chain model per contact.
+    Run(run::RunArgs),
+    /// One impact of the chain model (Fig. 4c): gap oscillations, rebound, forces.
+    Impact(single::ImpactArgs),
+    /// Cold and hot impacts over drop heights (Fig. 4d): energy loss and injection curves.
+    Sweep(single::SweepArgs),
+    /// Calibrate kappa against Hertz's mean force (Supp. Fig. 5).
+    CalibrateKappa(single::CalibrateArgs),
+    /// Dependence on the number of masses N (Supp. Fig. 6).
+    Converge(single::ConvergeArgs),
+    /// Speed-accuracy trade of the steppers on one hot 3.5 cm impact.
+    Tradeoff(single::TradeoffArgs),
+    /// One sphere's bounce sequence (Fig. 1d-f, 2a-b): impacts joined by ballistic flights.
+    Bounce(bounce::BounceArgs),
+    /// The experiments' analysis of contact intervals (t_in, t_out): heights, restitution,
+    /// energy injection (Supp. Text eqs. 2-3, Fig. 2c, Supp. Fig. 4).
+    Analyze(bounce::AnalyzeArgs),
+    /// Find the build-up rate alpha that puts the equilibrium at a measured steady height.
+    CalibrateAlpha(single::CalibrateAlphaArgs),
+}
+
+/// Runs the parsed command; `m` holds the subcommand's matches (to tell given flags from
+/// defaults).
+pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
+    match command {
+        Command::Run(a) => run::run(a),
+        Command::Impact(a) => single::impact(a, m),
+        Command::Sweep(a) => single::sweep(a, m),
+        Command::CalibrateKappa(a) => single::calibrate_kappa(a, m),
+        Command::Converge(a) => single::converge(a, m),
+        Command::Tradeoff(a) => single::tradeoff(a, m),
+        Command::Bounce(a) => bounce::bounce(a, m),
+        Command::Analyze(a) => bounce::analyze(a, m),
+        Command::CalibrateAlpha(a) => single::calibrate_alpha(a, m),
+    }
+}
+
+/// A parser for a library enum from its names.
+fn names<T>(names: &'static [&'static str]) -> impl TypedValueParser<Value = T>
+where
+    T: std::str::FromStr<Err = String> + Clone + Send + Sync + 'static,
+{
+    PossibleValuesParser::new(names).try_map(|s| s.parse::<T>())
+}
+
+/// The chain model's parameters (defaults: the paper's). Each flag is the parameter's name in
+/// the library and in scene files.
+#[derive(Args, Clone)]
+pub struct ModelArgs {
+    /// Number of masses N in the chain [-].
+    #[arg(long, default_value_t = ChainParams::default().n)]
+    pub n: usize,
+    /// Neo-Hookean spring constant kappa [N].
+    #[arg(long, default_value_t = ChainParams::default().kappa)]
+    pub kappa: f64,
+    /// Pressure build-up rate alpha [Pa/s].
+    #[arg(long, default_value_t = ChainParams::default().alpha)]
+    pub alpha: f64,
+    /// Pressure escape time tau [s].
+    #[arg(long, default_value_t = ChainParams::default().tau)]
+    pub tau: f64,
+    /// Trap height l* [m].
+    #[arg(long, default_value_t = ChainParams::default().trap_height)]
+    pub trap_height: f64,
+    /// Surface stiffness k_s as a multiple of kappa/delta [-].
+    #[arg(long, default_value_t = ChainParams::default().ks_factor)]
+    pub ks_factor: f64,
+    /// Surface damping beta_s [N s/m].
+    #[arg(long, default_value_t = ChainParams::default().beta_s)]
+    pub beta_s: f64,
+    /// Contact-area law of the vapour's push: `plane_cut`, pi ((d/2)^2 - Y_cm^2), the
+    /// Supplementary Text's words; or `printed`, pi [(d/2)^2 - (d/2 - Y_cm)^2], its formula as
+    /// printed.
+    #[arg(long, default_value = ChainParams::default().contact_area.name(),
+          value_parser = names::<ContactArea>(&ContactArea::NAMES))]
+    pub contact_area: ContactArea,
+    /// Gravitational acceleration g [m/s^2].
+    #[arg(long, default_value_t = ChainParams::default().gravity)]
+    pub gravity: f64,
+    /// Sphere diameter d [m].
+    #[arg(long, default_value_t = Sphere::default().diameter)]
+    pub diameter: f64,
+    /// Sphere mass M [kg].
+    #[arg(long, default_value_t = Sphere::default().mass)]
+    pub mass: f64,
+    /// Young's modulus Y [Pa] (enters Hertz's formulas only: the commands that compare with
+    /// Hertz take it).
+    #[arg(long, default_value_t = Sphere::default().youngs_modulus)]
+    pub youngs_modulus: f64,
+}
+
+impl ModelArgs {
+    /// The chain's parameters, validated.
+    pub fn params(&self) -> Result<ChainParams> {
+        let p = ChainParams {
+            sphere: Sphere {
+                diameter: self.diameter,
+                mass: self.mass,
+                youngs_modulus: self.youngs_modulus,
+                ..Sphere::default()
+            },
+            n: self.n,
+            kappa: self.kappa,
+            alpha: self.alpha,
+            tau: self.tau,
+            trap_height: self.trap_height,
+            ks_factor: self.ks_factor,
+            beta_s: self.beta_s,
+            gravity: self.gravity,
+            contact_area: self.contact_area,
+        };
+        p.validate_for_impact()?;
+        Ok(p)
+    }
+}
+
+/// How the equations are stepped.
+#[derive(Args, Clone)]
+pub struct NumericsArgs {
+    /// Time stepper: `implicit` (surface penalty solved implicitly; step set by the chain) or
+    /// `explicit` (the paper's scheme; step bounded by the stiff surface, ~7e-8 s).
+    #[arg(long, default_value = Stepper::default().name(),
+          value_parser = names::<Stepper>(&Stepper::NAMES))]
+    pub stepper: Stepper,
+    /// Fixed time step [s], in [1e-12, 1e-3]. Left out: the stepper's stability limit and
+    /// --accuracy choose it. A step beyond the stability limit is refused (exit 2).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Accuracy target for the automatic step: steps per bond transit time delta/c [-]
+    /// (not used with --dt).
+    #[arg(long, default_value_t = DEFAULT_ACCURACY)]
+    pub accuracy: f64,
+}
+
+impl NumericsArgs {
+    /// The numerics, validated, with errors naming the flags.
+    pub fn numerics(&self, m: &ArgMatches) -> Result<Numerics> {
+        if self.dt.is_some() {
+            refuse_given(
+                m,
+                &["accuracy"],
+                "it sets the automatic step, and --dt fixes the step",
+            )?;
+        }
+        let num = Numerics {
+            stepper: self.stepper,
+            dt: self.dt,
+            accuracy: self.accuracy,
+        };
+        num.validate().map_err(flag_named)?;
+        Ok(num)
+    }
+}
+
+/// Whether the flag with this id was given on the command line (not left at its default).
+pub fn given(m: &ArgMatches, id: &str) -> bool {
+    m.try_get_raw(id).ok().flatten().is_some()
+        && m.value_source(id) == Some(ValueSource::CommandLine)
+}
+
+/// Refuses any of the flags `ids` that was given: the command would not use it, for `why`.
+pub fn refuse_given(m: &ArgMatches, ids: &[&str], why: &str) -> Result<()> {
+    match ids.iter().find(|id| given(m, id)) {
+        Some(id) => Err(Error::invalid(
+            &format!("--{}", id.replace('_', "-")),
+            m.get_raw(id)
+                .into_iter()
+                .flatten()
+                .map(|v| v.to_string_lossy().into_owned())
+                .collect::<Vec<_>>()
+                .join(","),
+            &format!("not given: the command does not use it ({why})"),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// A library error's parameter named as its flag (`dt` -> `--dt`).
+pub fn flag_named(e: Error) -> Error {
+    match e {
+        Error::InvalidParameter {
+            field,
+            value,
+            range,
+        } if !field.starts_with('-') && !field.contains(' ') => Error::InvalidParameter {
+            field: format!("--{}", field.replace('_', "-")),
+            value,
+            range,
+        },
+        e @ Error::UnstableStep { .. } => e.with_step_field("--dt"),
+        other => other,
+    }
+}
+
+/// Prints `value` as one JSON object with `--json`, else the text.
+pub fn print(json: bool, value: serde_json::Value, text: impl FnOnce() -> String) {
+    if json {
+        println!("{value}");
+    } else {
+        println!("{}", text());
+    }
+}

@@ -1,0 +1,513 @@
+//! Single-impact commands: impact, sweep, calibrate-kappa, converge, tradeoff, calibrate-alpha.
+
+use super::{ModelArgs, NumericsArgs, flag_named, print, refuse_given};
+use clap::{ArgMatches, Args};
+use leidenfrost::analysis::spectrum;
+use leidenfrost::chain::{ImpactConfig, run_impact};
+use leidenfrost::error::{Result, check_range};
+use leidenfrost::material::impact_speed;
+use leidenfrost::output::files::Outputs;
+use leidenfrost::output::plot;
+use leidenfrost::studies::{
+    self, AlphaPlan, ConvergePlan, KappaPlan, REFERENCE_DT, SweepPlan, TradeoffPlan,
+};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Why the chain-only commands do not take Young's modulus.
+const NO_HERTZ: &str =
+    "Young's modulus enters Hertz's formulas only, which this command does not use";
+
+#[derive(Args)]
+pub struct ImpactArgs {
+    /// Drop height H [m], in [0, 100]: the chain touches the plate at sqrt(2 g H).
+    #[arg(long, default_value_t = 0.035)]
+    height: f64,
+    /// Hot plate (215 C): the vapour law is on. The default.
+    #[arg(long, conflicts_with = "cold")]
+    hot: bool,
+    /// Cold plate (25 C): no vapour.
+    #[arg(long)]
+    cold: bool,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    numerics: NumericsArgs,
+    /// Write a trace (t, gap, pressure, area, centre height and velocity, plate force) as CSV.
+    #[arg(long)]
+    trace: Option<PathBuf>,
+    /// Sampling interval of the trace and the figure [s] (with --trace or --plot).
+    #[arg(long, default_value_t = 2e-6)]
+    trace_interval: f64,
+    /// Draw Fig. 4c (gap vs time during contact, power spectrum inset) to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
+    refuse_given(m, &["youngs_modulus"], NO_HERTZ)?;
+    let wants_trace = a.trace.is_some() || a.plot.is_some();
+    if !wants_trace {
+        refuse_given(
+            m,
+            &["trace_interval"],
+            "there is no --trace or --plot to sample",
+        )?;
+    }
+    let mut out = Outputs::new();
+    if let Some(p) = &a.trace {
+        out.check("--trace", p)?;
+    }
+    if let Some(p) = &a.plot {
+        out.check("--plot", p)?;
+    }
+    check_range("--height", a.height, 0.0, 100.0)?;
+    let params = a.model.params().map_err(flag_named)?;
+    let num = a.numerics.numerics(m)?;
+    let mut cfg = ImpactConfig::from_height(params, num, a.height, !a.cold);
+    if wants_trace {
+        check_range("--trace-interval", a.trace_interval, 1e-9, 1.0)?;
+        cfg.trace_interval = Some(a.trace_interval);
+    }
+    let imp = run_impact(&cfg).map_err(flag_named)?;
+    if let Some(path) = &a.trace {
+        out.csv(path, &imp.trace)?;
+    }
+    if let Some(path) = &a.plot {
+        let (t, gap): (Vec<f64>, Vec<f64>) = imp
+            .trace
+            .iter()
+            .filter(|r| r.t <= imp.result.contact_time)
+            .map(|r| (r.t, r.gap))
+            .unzip();
+        let (f, p) = spectrum::power_spectrum(&imp.gap_during_contact, imp.gap_interval);
+        let title = format!(
+            "{} impact from {:.1} cm, N = {}",
+            if cfg.hot { "hot" } else { "cold" },
+            cfg.drop_height * 100.0,
+            cfg.params.n
+        );
+        out.write(path, |tmp| plot::fig4c(tmp, &t, &gap, &f, &p, &title))?;
+    }
+    out.commit()?;
+    let r = &imp.result;
+    print(
+        a.json,
+        serde_json::to_value(r).expect("result serialises"),
+        || {
+            format!(
+                "{} impact from H = {:.4} m (N = {}, {} stepper, dt = {:.3e} s, {} steps, {:.3} s wall)\n\
+             rebound height  {:.5} m   energy change {:+.3e} J\n\
+             contact time    {:.3e} s  impulse {:.4e} N s  mean force {:.4} N  peak force {:.4} N\n\
+             max gap         {:.1} um  gap cycles {}  gap frequency {}",
+                if r.hot { "hot" } else { "cold" },
+                r.drop_height,
+                r.n,
+                r.stepper,
+                r.dt,
+                r.steps,
+                r.wall_seconds,
+                r.rebound_height,
+                r.energy_change,
+                r.contact_time,
+                r.impulse,
+                r.mean_force,
+                r.peak_force,
+                r.max_gap * 1e6,
+                r.gap_cycles,
+                r.gap_frequency
+                    .map(|f| format!("{:.0} Hz", f))
+                    .unwrap_or_else(|| "none (no gap opened)".into()),
+            )
+        },
+    );
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct SweepArgs {
+    /// Lowest drop height [m].
+    #[arg(long, default_value_t = SweepPlan::default().from)]
+    from: f64,
+    /// Highest drop height [m].
+    #[arg(long, default_value_t = SweepPlan::default().to)]
+    to: f64,
+    /// Number of drop heights, log-spaced.
+    #[arg(long, default_value_t = SweepPlan::default().points)]
+    points: usize,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    numerics: NumericsArgs,
+    /// Write the curves as CSV.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Draw Fig. 4d to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Draw Supp. Fig. 3c-d (peak force and contact time vs drop height beside Hertz's eqs. 4
+    /// and 5) to this PNG.
+    #[arg(long)]
+    hertz_plot: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
+    let mut out = Outputs::new();
+    for (flag, p) in [
+        ("--out", &a.out),
+        ("--plot", &a.plot),
+        ("--hertz-plot", &a.hertz_plot),
+    ] {
+        if let Some(p) = p {
+            out.check(flag, p)?;
+        }
+    }
+    let params = a.model.params().map_err(flag_named)?;
+    let num = a.numerics.numerics(m)?;
+    let plan = SweepPlan {
+        from: a.from,
+        to: a.to,
+        points: a.points,
+    };
+    let heights = plan.heights().map_err(flag_named)?;
+    let points = studies::sweep(&params, &num, &heights).map_err(flag_named)?;
+    let eq = studies::equilibrium_height(&points);
+    let crossings = studies::crossings(&points);
+    if let Some(path) = &a.out {
+        out.csv(path, &points)?;
+    }
+    if let Some(path) = &a.plot {
+        out.write(path, |tmp| plot::fig4d(tmp, &points, eq))?;
+    }
+    if let Some(path) = &a.hertz_plot {
+        let col = |f: fn(&studies::SweepPoint) -> f64| points.iter().map(f).collect::<Vec<f64>>();
+        out.write(path, |tmp| {
+            plot::supp_fig3(
+                tmp,
+                &col(|p| p.drop_height),
+                &col(|p| p.peak_force_cold),
+                &col(|p| p.peak_force_hot),
+                &col(|p| p.contact_time_cold),
+                &col(|p| p.contact_time_hot),
+                &col(|p| p.hertz_peak_force),
+                &col(|p| p.hertz_contact_time),
+            )
+        })?;
+    }
+    out.commit()?;
+    let value = json!({ "points": points, "equilibrium_height": eq, "crossings": crossings });
+    print(a.json, value, || {
+        let mut s =
+            String::from("drop_height_m  rebound_cold_m  rebound_hot_m  loss_uJ  injection_uJ\n");
+        for p in &points {
+            s += &format!(
+                "{:.5}  {:.5}  {:.5}  {:8.2}  {:8.2}\n",
+                p.drop_height,
+                p.rebound_cold,
+                p.rebound_hot,
+                p.energy_loss * 1e6,
+                p.energy_injection * 1e6
+            );
+        }
+        s += &match eq {
+            Some(h) => format!("equilibrium height {h:.4} m"),
+            None => "no equilibrium height in range".into(),
+        };
+        s + &format!("\ncrossings of injection and loss [m]: {crossings:.4?}")
+    });
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// Smallest kappa tried [N].
+    #[arg(long, default_value_t = KappaPlan::default().kappa_from)]
+    kappa_from: f64,
+    /// Largest kappa tried [N].
+    #[arg(long, default_value_t = KappaPlan::default().kappa_to)]
+    kappa_to: f64,
+    /// Number of kappas tried (evenly spaced).
+    #[arg(long, default_value_t = KappaPlan::default().kappas)]
+    kappas: usize,
+    /// Number of drop heights from 0.4 mm to 20 cm (log-spaced).
+    #[arg(long, default_value_t = KappaPlan::default().heights)]
+    heights: usize,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    numerics: NumericsArgs,
+    /// Draw Supp. Fig. 5b-c to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
+    refuse_given(
+        m,
+        &["kappa"],
+        "it tries the kappas of --kappa-from, --kappa-to and --kappas",
+    )?;
+    let mut out = Outputs::new();
+    if let Some(p) = &a.plot {
+        out.check("--plot", p)?;
+    }
+    let params = a.model.params().map_err(flag_named)?;
+    let num = a.numerics.numerics(m)?;
+    let plan = KappaPlan {
+        kappa_from: a.kappa_from,
+        kappa_to: a.kappa_to,
+        kappas: a.kappas,
+        heights: a.heights,
+        ..KappaPlan::default()
+    };
+    let kappas = plan.kappa_grid().map_err(flag_named)?;
+    let heights = plan.height_grid().map_err(flag_named)?;
+    let points = studies::calibrate_kappa(&params, &num, &kappas, &heights).map_err(flag_named)?;
+    let best = studies::best_kappa(&points);
+    let hertz: Vec<f64> = heights
+        .iter()
+        .map(|&h| {
+            params
+                .sphere
+                .hertz_mean_force(impact_speed(h, params.gravity))
+        })
+        .collect();
+    if let Some(path) = &a.plot {
+        out.write(path, |tmp| {
+            plot::supp_fig5(tmp, &points, &heights, &hertz, best)
+        })?;
+    }
+    out.commit()?;
+    let value = json!({
+        "best_kappa": best,
+        "heights": heights,
+        "hertz_mean_force": hertz,
+        "curve": points,
+    });
+    print(a.json, value, || {
+        let mut s = String::from("kappa_N  residual_N2  max_rel_error\n");
+        for p in &points {
+            s += &format!(
+                "{:.3}  {:.4e}  {:.3}\n",
+                p.kappa, p.residual, p.max_relative_error
+            );
+        }
+        s + &format!("best kappa {best:.3?} N")
+    });
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct ConvergeArgs {
+    /// Drop height [m].
+    #[arg(long, default_value_t = ConvergePlan::default().height)]
+    height: f64,
+    /// Numbers of masses to compare.
+    #[arg(long, value_delimiter = ',', default_values_t = ConvergePlan::default().ns)]
+    ns: Vec<usize>,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    numerics: NumericsArgs,
+    /// Draw Supp. Fig. 6c-d to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn converge(a: ConvergeArgs, m: &ArgMatches) -> Result<()> {
+    refuse_given(m, &["n"], "it compares the numbers of masses of --ns")?;
+    refuse_given(m, &["youngs_modulus"], NO_HERTZ)?;
+    let mut out = Outputs::new();
+    if let Some(p) = &a.plot {
+        out.check("--plot", p)?;
+    }
+    check_range("--height", a.height, 0.0, 100.0)?;
+    let params = a.model.params().map_err(flag_named)?;
+    let num = a.numerics.numerics(m)?;
+    let plan = ConvergePlan {
+        height: a.height,
+        ns: a.ns.clone(),
+    };
+    let points = studies::converge(&params, &num, &plan).map_err(flag_named)?;
+    if let Some(path) = &a.plot {
+        out.write(path, |tmp| plot::supp_fig6(tmp, &points))?;
+    }
+    out.commit()?;
+    let value = json!({ "drop_height": a.height, "points": points });
+    print(a.json, value, || {
+        let mut s = String::from("N  loss_uJ  injection_uJ  gap_frequency_Hz  max_gap_um\n");
+        for p in &points {
+            s += &format!(
+                "{}  {:.2}  {:.2}  {}  {:.1}\n",
+                p.n,
+                p.energy_loss * 1e6,
+                p.energy_injection * 1e6,
+                p.gap_frequency
+                    .map(|f| format!("{f:.0}"))
+                    .unwrap_or("-".into()),
+                p.max_gap * 1e6
+            );
+        }
+        s
+    });
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct TradeoffArgs {
+    /// Drop height [m].
+    #[arg(long, default_value_t = TradeoffPlan::default().height)]
+    height: f64,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Draw relative error vs wall time to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Write the rows as CSV.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
+    refuse_given(
+        m,
+        &["n"],
+        "its plan sets N: 201 for the reference and the steps, 51, 101 and 401 beside",
+    )?;
+    refuse_given(m, &["youngs_modulus"], NO_HERTZ)?;
+    let mut out = Outputs::new();
+    if let Some(p) = &a.out {
+        out.check("--out", p)?;
+    }
+    if let Some(p) = &a.plot {
+        out.check("--plot", p)?;
+    }
+    check_range("--height", a.height, 0.0, 100.0)?;
+    let params = a.model.params().map_err(flag_named)?;
+    let plan = TradeoffPlan {
+        height: a.height,
+        ..TradeoffPlan::default()
+    };
+    let (rows, refused) = studies::tradeoff(&params, &plan).map_err(flag_named)?;
+    if let Some(path) = &a.out {
+        out.csv(path, &rows)?;
+    }
+    if let Some(path) = &a.plot {
+        out.write(path, |tmp| plot::tradeoff(tmp, &rows))?;
+    }
+    out.commit()?;
+    let default = rows.iter().find(|r| r.automatic && r.n == 201);
+    let value = json!({
+        "drop_height": a.height,
+        "reference": { "stepper": "explicit", "dt": REFERENCE_DT, "n": 201 },
+        "rows": rows,
+        "default_speedup": default.map(|r| r.speedup),
+        "default_rebound_error": default.map(|r| r.rebound_error),
+        "refused": refused,
+    });
+    print(a.json, value, || {
+        let mut s = String::from(
+            "stepper   N    dt_s      wall_s    steps     rebound_err  injection_err  speedup\n",
+        );
+        for r in &rows {
+            s += &format!(
+                "{:9} {:4} {:.2e}  {:.3e} {:9} {:.2e}     {:.2e}       {:.1}{}\n",
+                r.stepper,
+                r.n,
+                r.dt,
+                r.wall_seconds,
+                r.steps,
+                r.rebound_error,
+                r.injection_error,
+                r.speedup,
+                if r.automatic { "  (automatic dt)" } else { "" }
+            );
+        }
+        for r in &refused {
+            s += &format!(
+                "{:9} {:4} {:.2e}  refused: {}\n",
+                r.stepper,
+                r.n,
+                r.dt.unwrap_or(f64::NAN),
+                r.reason
+            );
+        }
+        s
+    });
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct CalibrateAlphaArgs {
+    /// Measured steady bounce height to reproduce [m] (the paper's experiments: 0.035).
+    #[arg(long, default_value_t = AlphaPlan::default().steady_height)]
+    steady_height: f64,
+    /// Heights within this distance of the target count as the same answer [m].
+    #[arg(long, default_value_t = AlphaPlan::default().tolerance)]
+    tolerance: f64,
+    /// Smallest alpha searched [Pa/s].
+    #[arg(long, default_value_t = AlphaPlan::default().alpha_from)]
+    alpha_from: f64,
+    /// Largest alpha searched [Pa/s].
+    #[arg(long, default_value_t = AlphaPlan::default().alpha_to)]
+    alpha_to: f64,
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    numerics: NumericsArgs,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn calibrate_alpha(a: CalibrateAlphaArgs, m: &ArgMatches) -> Result<()> {
+    refuse_given(
+        m,
+        &["alpha"],
+        "it searches alpha between --alpha-from and --alpha-to",
+    )?;
+    refuse_given(m, &["youngs_modulus"], NO_HERTZ)?;
+    let params = a.model.params().map_err(flag_named)?;
+    let num = a.numerics.numerics(m)?;
+    let plan = AlphaPlan {
+        steady_height: a.steady_height,
+        tolerance: a.tolerance,
+        alpha_from: a.alpha_from,
+        alpha_to: a.alpha_to,
+    };
+    let cal = studies::calibrate_alpha(&params, &num, &plan).map_err(flag_named)?;
+    let value = serde_json::to_value(&cal).expect("serialises");
+    print(a.json, value, || {
+        format!(
+            "alpha = {:.4e} Pa/s puts the equilibrium at {:.4} m (target {:.4} m{}); \
+             alphas from {:.4e} to {:.4e} Pa/s give it within {:.1} mm; the paper uses 1.5e8 Pa/s",
+            cal.best_alpha,
+            cal.equilibrium_height.unwrap_or(f64::NAN),
+            cal.steady_height,
+            if cal.within_tolerance {
+                ""
+            } else {
+                ", NOT within tolerance: the response jumps here"
+            },
+            cal.alpha_range[0],
+            cal.alpha_range[1],
+            cal.tolerance * 1e3
+        )
+    });
+    Ok(())
+}
