@@ -188,50 +188,97 @@ fn implicit_step_too_large_for_the_compressed_chain_is_refused() {
     }
 }
 
-#[test]
-fn extremes_end_with_a_result_or_a_clear_error() {
-    let mut cases = Vec::new();
-    for h in [1e-5, 1.0] {
-        for n in [3, 2001] {
-            cases.push((h, n, 1.5e8, 5e-5));
+/// What an extreme case must end with.
+#[derive(Debug, Clone, Copy)]
+enum Expect {
+    /// A finite result.
+    Result,
+    /// A refusal of the parameter named so.
+    Invalid(&'static str),
+    /// A refusal of the time step as unstable.
+    Unstable,
+}
+
+fn check_extreme(label: &str, cfg: &ImpactConfig, expect: Expect) {
+    match (run_impact(cfg), expect) {
+        (Ok(imp), Expect::Result) => {
+            let r = imp.result;
+            for (name, x) in [
+                ("rebound", r.rebound_height),
+                ("contact", r.contact_time),
+                ("impulse", r.impulse),
+                ("mean force", r.mean_force),
+                ("peak", r.peak_force),
+                ("gap", r.max_gap),
+                ("energy", r.energy_change),
+            ] {
+                assert!(x.is_finite(), "{label}: {name} = {x}");
+            }
+            assert!(
+                r.rebound_height >= 0.0,
+                "{label}: rebound {}",
+                r.rebound_height
+            );
         }
+        (Err(Error::InvalidParameter { field, value, .. }), Expect::Invalid(name)) => {
+            assert_eq!(field, name, "{label}: refused {field} = {value}");
+            assert!(!value.contains("NaN"), "{label}: {value}");
+        }
+        (Err(e @ Error::UnstableStep { .. }), Expect::Unstable) => {
+            assert!(e.to_string().contains("stability limit"), "{label}: {e}");
+        }
+        (got, want) => panic!("{label}: expected {want:?}, got {got:?}"),
+    }
+}
+
+#[test]
+fn extremes_end_with_a_result_or_the_named_error() {
+    // Tiny and huge drops, N from 3 to 2001, a build-up 70x the paper's, an escape 5e4x faster:
+    // every one of these runs to a finite result (the automatic step halves where the chain
+    // stiffens: up to 5 times here).
+    for h in [1e-5, 1.0] {
+        let mut cases = vec![(h, 3, 1.5e8, 5e-5), (h, 2001, 1.5e8, 5e-5)];
         cases.push((h, 201, 1e10, 5e-5));
         cases.push((h, 201, 1.5e8, 1e-9));
         cases.push((h, 201, 1e10, 1e-9));
-    }
-    for (h, n, alpha, tau) in cases {
-        // N = 2001 at 1 m needs ~5e5 steps; keep it but only hot (the stiffer case).
-        for hot in [false, true] {
-            if n == 2001 && h == 1.0 && !hot {
-                continue;
-            }
-            let mut cfg = ImpactConfig::new(h, hot);
-            cfg.params.n = n;
-            cfg.params.alpha = alpha;
-            cfg.params.tau = tau;
-            match run_impact(&cfg) {
-                Ok(imp) => {
-                    let r = imp.result;
-                    for (name, x) in [
-                        ("rebound", r.rebound_height),
-                        ("contact", r.contact_time),
-                        ("impulse", r.impulse),
-                        ("mean force", r.mean_force),
-                        ("peak", r.peak_force),
-                        ("gap", r.max_gap),
-                        ("energy", r.energy_change),
-                    ] {
-                        assert!(x.is_finite(), "{name} not finite for {h} {n} {alpha} {tau}");
-                    }
-                    assert!(r.rebound_height >= 0.0);
+        for (h, n, alpha, tau) in cases {
+            // N = 2001 at 1 m needs ~5e5 steps; keep it but only hot (the stiffer case).
+            for hot in [false, true] {
+                if n == 2001 && h == 1.0 && !hot {
+                    continue;
                 }
-                Err(e) => {
-                    let msg = e.to_string();
-                    assert!(!msg.is_empty() && !msg.contains("NaN"), "{msg}");
-                }
+                let mut cfg = ImpactConfig::new(h, hot);
+                cfg.params.n = n;
+                cfg.params.alpha = alpha;
+                cfg.params.tau = tau;
+                let label = format!("H = {h} m, N = {n}, alpha = {alpha}, tau = {tau}, hot {hot}");
+                check_extreme(&label, &cfg, Expect::Result);
             }
         }
     }
+    // Beyond the ranges: each refused naming its parameter.
+    let mut cfg = ImpactConfig::new(0.035, true);
+    cfg.params.n = 2;
+    check_extreme("N = 2", &cfg, Expect::Invalid("n"));
+    cfg.params.n = 100_001;
+    check_extreme("N = 100001", &cfg, Expect::Invalid("n"));
+    let cfg = ImpactConfig::new(200.0, true);
+    check_extreme("a 200 m drop", &cfg, Expect::Invalid("impact_speed"));
+    let mut cfg = ImpactConfig::new(0.035, true);
+    cfg.params.tau = 0.0;
+    check_extreme("tau = 0", &cfg, Expect::Invalid("tau"));
+    // Fixed explicit steps against the unstrained chain's stability limit: beyond it refused at
+    // once; exactly at it accepted, then refused once the compressed chain's limit drops below
+    // it; at 0.9 of it a result.
+    let mut cfg = ImpactConfig::new(0.035, true);
+    cfg.numerics.stepper = Stepper::Explicit;
+    let limit = cfg.params.explicit_stability_limit(1.0);
+    cfg.numerics.dt = Some(limit * (1.0 + 1e-9));
+    check_extreme("explicit dt beyond the limit", &cfg, Expect::Unstable);
+    cfg.numerics.dt = Some(limit);
+    check_extreme("explicit dt at the limit", &cfg, Expect::Unstable);
+    cfg.numerics.dt = Some(0.9 * limit);
+    check_extreme("explicit dt at 0.9 of the limit", &cfg, Expect::Result);
 }
 
 #[test]
