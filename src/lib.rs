@@ -14,6 +14,8 @@
 //!
 //! SI units everywhere.
 
+#![warn(missing_docs)]
+
 pub use leidenfrost_model::*;
 pub use leidenfrost_output as output;
 pub use leidenfrost_world as world;

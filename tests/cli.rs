@@ -5,9 +5,11 @@ mod common;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+/// The binary with `args`, its response maps cached in a temporary directory (never the user's).
 fn run(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
         .args(args)
+        .env("LEIDENFROST_CACHE", temp("cache"))
         .output()
         .expect("binary runs")
 }
@@ -396,6 +398,7 @@ fn ctrl_c_ends_the_run_with_a_complete_recording() {
     let tracks = temp("interrupted.csv");
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
     let child = Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
+        .env("LEIDENFROST_CACHE", temp("cache"))
         .args([
             "run",
             scene,

@@ -5,6 +5,7 @@ mod bounce;
 pub mod progress;
 mod run;
 mod single;
+mod tracks;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::parser::ValueSource;
@@ -44,13 +45,21 @@ pub enum Command {
     Analyze(bounce::AnalyzeArgs),
     /// Find the build-up rate alpha that puts the equilibrium at a measured steady height.
     CalibrateAlpha(single::CalibrateAlphaArgs),
+    /// Statistics of horizontal tracks (trackpy's CSV or `run --tracks`): MSD, VACF, speeds,
+    /// g(r), contacts, wall time; several files side by side.
+    Tracks(tracks::TracksArgs),
+    /// Render the top-down video a camera would film of a scene (MP4 or PNG frames), with its
+    /// ground truth in trackpy's format.
+    Render(tracks::RenderArgs),
+    /// Fit the lateral kicks (kicks.fraction, kicks.retention) to filmed tracks.
+    CalibrateKicks(tracks::CalibrateKicksArgs),
 }
 
 /// Runs the parsed command; `m` holds the subcommand's matches (to tell given flags from
 /// defaults).
 pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
     match command {
-        Command::Run(a) => run::run(a),
+        Command::Run(a) => run::run(a, m),
         Command::Impact(a) => single::impact(a, m),
         Command::Sweep(a) => single::sweep(a, m),
         Command::CalibrateKappa(a) => single::calibrate_kappa(a, m),
@@ -59,6 +68,9 @@ pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
         Command::Bounce(a) => bounce::bounce(a, m),
         Command::Analyze(a) => bounce::analyze(a, m),
         Command::CalibrateAlpha(a) => single::calibrate_alpha(a, m),
+        Command::Tracks(a) => tracks::tracks(a),
+        Command::Render(a) => tracks::render(a),
+        Command::CalibrateKicks(a) => tracks::calibrate_kicks(a),
     }
 }
 

@@ -1,8 +1,11 @@
 //! `run`: a many-sphere scene in the rapier world.
 
+use super::tracks::CameraArgs;
 use super::{names, print};
-use clap::Args;
+use clap::{Args, ValueEnum};
+use leidenfrost::analysis::tracks::read::{Units, read_tracks};
 use leidenfrost::error::{Result, check_count};
+use leidenfrost::output::camera::{FrameSampler, FrameSink, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::plot;
 use leidenfrost::output::recording::Recorder;
@@ -26,9 +29,22 @@ pub struct RunArgs {
     /// Write a rerun recording of the whole run (.rrd).
     #[arg(long)]
     rrd: Option<PathBuf>,
-    /// Write the tracks (t, id, x, y, z, vx, vy, vz) as CSV.
+    /// Write the tracks as CSV: t, id, x, y, z, vx, vy, vz at the scene's track interval
+    /// (`--tracks-format native`), or trackpy's frame, particle, x, y in the camera's pixels at
+    /// its frame rate (`--tracks-format trackpy`).
     #[arg(long)]
     tracks: Option<PathBuf>,
+    /// Format of --tracks: `native` (seconds, metres) or `trackpy` (frames, pixels of the
+    /// camera of --fps, --width, --height, --metres-per-pixel; pandas.read_csv reads it
+    /// straight into trackpy.emsd).
+    #[arg(long, value_enum, default_value_t = TracksFormat::Native)]
+    tracks_format: TracksFormat,
+    #[command(flatten)]
+    camera: CameraArgs,
+    /// Filmed tracks to show beside the simulated ones in the recording (trackpy's CSV, in the
+    /// pixels of the camera flags, whose frame rate is the video's), on the same time axis.
+    #[arg(long, requires = "rrd")]
+    video_tracks: Option<PathBuf>,
     /// Write the impacts (t, id, v_in, v_out, energy_change, contact_time, mass) as CSV.
     #[arg(long)]
     impacts: Option<PathBuf>,
@@ -53,10 +69,19 @@ pub struct RunArgs {
 /// Trail shown behind each sphere in the recording and the tracks figure [s] (Fig. 1a).
 const TRAIL_SECONDS: f64 = 0.42;
 
+/// Formats of the tracks table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TracksFormat {
+    /// t, id, x, y, z, vx, vy, vz in seconds and metres, at the scene's track interval.
+    Native,
+    /// trackpy's frame, particle, x, y in the camera's pixels, at its frame rate.
+    Trackpy,
+}
+
 /// Where response maps are cached unless `--cache-dir` says: `$LEIDENFROST_CACHE`, else
 /// `$XDG_CACHE_HOME/leidenfrost`, else `~/.cache/leidenfrost`, else a folder in the system's
 /// temporary directory.
-fn default_cache_dir() -> PathBuf {
+pub fn default_cache_dir() -> PathBuf {
     if let Some(d) = std::env::var_os("LEIDENFROST_CACHE") {
         return PathBuf::from(d);
     }
@@ -69,8 +94,16 @@ fn default_cache_dir() -> PathBuf {
     std::env::temp_dir().join("leidenfrost-cache")
 }
 
-pub fn run(a: RunArgs) -> Result<()> {
+pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     let sc = scene::load_scene(&a.scene)?;
+    if a.tracks_format == TracksFormat::Native && a.video_tracks.is_none() {
+        super::refuse_given(
+            m,
+            &["fps", "width", "height", "metres_per_pixel"],
+            "they set the camera of --tracks-format trackpy and --video-tracks",
+        )?;
+    }
+    let camera = a.camera.camera(&sc.plate)?;
     let from_scene = |p: &Option<String>| {
         if a.no_scene_outputs {
             None
@@ -84,7 +117,8 @@ pub fn run(a: RunArgs) -> Result<()> {
     let plot_path = a.plot.clone().or_else(|| from_scene(&sc.output.plot));
     let threads = a.threads.unwrap_or(0);
     check_count("--threads", threads as u64, 0, MAX_THREADS)?;
-    let mut out = Outputs::with_inputs([a.scene.as_path()]);
+    let mut out =
+        Outputs::with_inputs(std::iter::once(a.scene.as_path()).chain(a.video_tracks.as_deref()));
     for (flag, key, p) in [
         ("--rrd", "output.rrd", &rrd),
         ("--tracks", "output.tracks", &tracks_path),
@@ -99,13 +133,41 @@ pub fn run(a: RunArgs) -> Result<()> {
         }
     }
     let n = sc.sphere_count();
+    let video = match &a.video_tracks {
+        Some(p) => Some(
+            read_tracks(
+                p,
+                &Units {
+                    metres_per_pixel: Some(camera.metres_per_pixel),
+                    fps: Some(camera.fps),
+                    origin_px: camera.origin_px(),
+                },
+            )?
+            .0,
+        ),
+        None => None,
+    };
     let mut recorder = match &rrd {
         Some(path) => {
             let radii = vec![sc.sphere.radius(); n];
             let tmp = out.reserve(path);
-            Some(Recorder::create(&tmp, &sc.plate, &radii, TRAIL_SECONDS)?)
+            let mut rec = Recorder::create(&tmp, &sc.plate, &radii, TRAIL_SECONDS)?;
+            if let Some(v) = &video {
+                rec.video_tracks(v)?;
+            }
+            Some(rec)
         }
         None => None,
+    };
+    // trackpy's table is written as the run goes, at the camera's frames.
+    let mut trackpy = match (&tracks_path, a.tracks_format) {
+        (Some(path), TracksFormat::Trackpy) => Some(FrameSampler::new(
+            camera,
+            1,
+            0.0,
+            TrackpyWriter::create(&out.reserve(path), camera, 1)?,
+        )),
+        _ => None,
     };
     let opts = RunOptions {
         fidelity: a.fidelity,
@@ -115,10 +177,15 @@ pub fn run(a: RunArgs) -> Result<()> {
         cache_dir: Some(a.cache_dir.clone().unwrap_or_else(default_cache_dir)),
     };
     let mut collector = Collector::default();
-    let summary = match recorder.as_mut() {
-        Some(rec) => sim::run(&sc, &opts, &mut (&mut collector, rec)),
-        None => sim::run(&sc, &opts, &mut collector),
+    let summary = match (recorder.as_mut(), trackpy.as_mut()) {
+        (Some(rec), Some(tp)) => sim::run(&sc, &opts, &mut (&mut collector, (rec, tp))),
+        (Some(rec), None) => sim::run(&sc, &opts, &mut (&mut collector, rec)),
+        (None, Some(tp)) => sim::run(&sc, &opts, &mut (&mut collector, tp)),
+        (None, None) => sim::run(&sc, &opts, &mut collector),
     };
+    if let Some(tp) = trackpy.as_mut() {
+        tp.sink.finish()?;
+    }
     // Close the recording whatever happened, so it is complete up to where the run got.
     let closed = recorder.map(Recorder::finish);
     let s = summary?;
@@ -128,7 +195,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     if let Some(c) = closed {
         c?;
     }
-    if let Some(path) = &tracks_path {
+    if let (Some(path), TracksFormat::Native) = (&tracks_path, a.tracks_format) {
         out.csv(path, &collector.tracks)?;
     }
     if let Some(path) = &impacts_path {

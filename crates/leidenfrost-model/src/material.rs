@@ -79,11 +79,6 @@ impl Sphere {
         2.0 * self.mass * speed / self.hertz_contact_time(speed)
     }
 
-    /// Hertz's maximum compression [m] for an impact at `speed` [m/s]: (5 M V^2 / (4 k1))^(2/5).
-    pub fn hertz_max_compression(&self, speed: f64) -> f64 {
-        (1.25 * self.mass * speed * speed / self.hertz_k1()).powf(0.4)
-    }
-
     /// Area [m^2] where a sphere whose centre is at height `centre_height` [m] above the plane
     /// y = 0 cuts that plane: pi ((d/2)^2 - y^2), zero once the centre is above d/2 (the
     /// Supplementary Text's words, [`ContactArea::PlaneCut`]).

@@ -118,6 +118,26 @@ impl Outputs {
         Ok(())
     }
 
+    /// Checks a directory output (`what` names it): its parent exists and it does not.
+    pub fn check_new_dir(&mut self, what: &str, target: &Path) -> Result<()> {
+        let refuse = |why: &str| Error::invalid(what, target.display(), why);
+        if target.exists() {
+            return Err(refuse(
+                "a new directory (this one exists; remove it or name another)",
+            ));
+        }
+        let full = canonical(target).map_err(|e| {
+            refuse(&format!(
+                "a new directory in an existing one (the parent cannot be used: {e})"
+            ))
+        })?;
+        if self.inputs.contains(&full) || self.checked.iter().any(|(p, _)| *p == full) {
+            return Err(refuse("a path no other input or output uses"));
+        }
+        self.checked.push((full, what.to_string()));
+        Ok(())
+    }
+
     /// A temporary path to write `target` to; renamed to `target` at [`Outputs::commit`].
     pub fn reserve(&mut self, target: &Path) -> PathBuf {
         let temporary = temporary_path(target);
@@ -153,10 +173,14 @@ impl Outputs {
 }
 
 impl Drop for Outputs {
-    /// Removes the temporary files of outputs never committed.
+    /// Removes the temporary files (or directories) of outputs never committed.
     fn drop(&mut self) {
         for s in &self.staged {
-            let _ = std::fs::remove_file(&s.temporary);
+            if s.temporary.is_dir() {
+                let _ = std::fs::remove_dir_all(&s.temporary);
+            } else {
+                let _ = std::fs::remove_file(&s.temporary);
+            }
         }
     }
 }

@@ -7,7 +7,9 @@
 #![warn(missing_docs)]
 
 pub mod audio;
+pub mod camera;
 pub mod files;
 pub mod plot;
 pub mod recording;
 pub mod table;
+pub mod video;

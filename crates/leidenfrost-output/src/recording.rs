@@ -343,6 +343,45 @@ impl Recorder {
         Ok(())
     }
 
+    /// Filmed tracks (positions in metres on the plate, frames at their frame interval), shown
+    /// as `top/video` in the top-down view, in white, on the same `sim_time` axis: frame k at
+    /// k times the interval.
+    pub fn video_tracks(
+        &mut self,
+        tracks: &leidenfrost_model::analysis::tracks::Tracks,
+    ) -> Result<()> {
+        let frames = tracks.by_frame();
+        let rec = self.stream();
+        let radius = self.radii.first().copied().unwrap_or(0.005) as f32;
+        self.check(
+            rec.log_static(
+                "top/video",
+                &Points2D::update_fields()
+                    .with_colors([Color::from_rgb(245, 245, 245)])
+                    .with_radii([radius]),
+            ),
+        )?;
+        // Blocks of frames per chunk: one chunk per frame would cost ~1 kB each.
+        for block in frames.chunks(120) {
+            let times = TimeColumn::new_duration_secs(
+                TIMELINE,
+                block.iter().map(|f| f.frame as f64 * tracks.frame_interval),
+            );
+            let positions: Vec<[f32; 2]> = block
+                .iter()
+                .flat_map(|f| f.points.iter().map(|&(x, y)| [x as f32, -(y as f32)]))
+                .collect();
+            let lengths: Vec<usize> = block.iter().map(|f| f.points.len()).collect();
+            let columns = self.check(
+                Points2D::update_fields()
+                    .with_positions(positions)
+                    .columns(lengths),
+            )?;
+            self.check(rec.send_columns("top/video", [times], columns))?;
+        }
+        Ok(())
+    }
+
     /// One impact of sphere `id` starting at `t` [s] with its kinetic energy change [J]
     /// (positive when injected), as a point of `plots/impact_energy/{id}` [μJ].
     pub fn impact(&mut self, t: f64, id: usize, energy_change: f64) -> Result<()> {

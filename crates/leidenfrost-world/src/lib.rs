@@ -9,9 +9,11 @@
 //! - [`plate`]: the plate, flat or the paper's dish, and its geometry.
 //! - [`response`]: the chain's response over impact speed, tabulated and cached on disk.
 //! - [`sim`]: the [`sim::World`], stepped stage by stage, reporting to a [`sim::Observer`].
+//! - [`calibrate`]: the lateral kicks fitted to the statistics of filmed tracks.
 
 #![warn(missing_docs)]
 
+pub mod calibrate;
 pub mod plate;
 pub mod response;
 pub mod scene;

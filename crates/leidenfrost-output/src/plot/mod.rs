@@ -8,10 +8,12 @@
 
 pub mod bounce;
 pub mod chain;
+pub mod tracks;
 pub mod world;
 
 pub use bounce::{bounce_heights, fig2c, mass_loss};
 pub use chain::{fig4c, fig4d, supp_fig3, supp_fig5, supp_fig6, tradeoff};
+pub use tracks::track_stats;
 pub use world::tracks;
 
 use leidenfrost_model::error::{Error, Result};

@@ -11,7 +11,9 @@
 mod contact;
 mod observer;
 
-pub use observer::{ChainSample, Collector, ImpactRow, Observer, TrackRow};
+pub use observer::{
+    ChainSample, Collector, FrameClock, ImpactRow, Observer, Step, TrackRow, TrackSampler,
+};
 
 use crate::plate::Plate;
 use crate::response::{MapSource, MapSpec, ResponseMap};
@@ -175,12 +177,19 @@ pub struct World {
     vels: Vec<[f64; 3]>,
     /// (gap [m], normal velocity [m/s]) at the end of the last step.
     prev: Vec<(f64, f64)>,
+    /// Centres and velocities at the start of the current step.
     prev_centres: Vec<[f64; 3]>,
+    prev_vels: Vec<[f64; 3]>,
+    /// Whether each sphere is still in play (not lost).
+    in_play: Vec<bool>,
     rows: Vec<TrackRow>,
+    /// Every sphere's centre at the last track sample [m].
+    sample_centres: Vec<[f64; 3]>,
     t: f64,
     steps: u64,
     total_steps: u64,
-    next_track: f64,
+    /// Index of the next track sample, at `next_track * output.track_interval`.
+    next_track: u64,
     impacts: usize,
     bounce_height_sum: f64,
     map_extrapolated: usize,
@@ -301,11 +310,14 @@ impl World {
             vels: vec![[0.0; 3]; n],
             prev: vec![(f64::INFINITY, 0.0); n],
             prev_centres: vec![[0.0; 3]; n],
+            prev_vels: vec![[0.0; 3]; n],
+            in_play: vec![true; n],
             rows: Vec::with_capacity(n),
+            sample_centres: vec![[0.0; 3]; n],
             t: 0.0,
             steps: 0,
             total_steps,
-            next_track: 0.0,
+            next_track: 0,
             impacts: 0,
             bounce_height_sum: 0.0,
             map_extrapolated: 0,
@@ -335,31 +347,70 @@ impl World {
         self.map_source.as_ref()
     }
 
-    /// One world step, stage by stage.
+    /// One world step, stage by stage: move the bodies (rapier and gravity), start contacts,
+    /// advance the live chains, apply the contacts, write the state back, observe.
     pub fn step(&mut self, observer: &mut dyn Observer) -> Result<()> {
-        self.sample(observer)?;
+        if self.steps == 0 {
+            // The first track sample is the initial state.
+            self.prev_centres.copy_from_slice(&self.centres);
+            self.prev_vels.copy_from_slice(&self.vels);
+            self.sample(observer, 0.0, 0.0)?;
+        }
         self.move_bodies();
         self.start_contacts()?;
         self.advance_chains()?;
         self.apply_contacts(observer)?;
         self.write_state();
         self.remember_gaps();
-        Ok(())
+        self.observe(observer)
     }
 
-    /// Stage 1: the track sample at the start of the step, when one is due.
-    fn sample(&mut self, observer: &mut dyn Observer) -> Result<()> {
-        if self.t + 1e-12 < self.next_track {
-            return Ok(());
+    /// Stage 7: the step to the observers, and the track samples that fall inside it, at exact
+    /// multiples of the track interval, interpolated between the step's start and end.
+    fn observe(&mut self, observer: &mut dyn Observer) -> Result<()> {
+        for (flag, b) in self.in_play.iter_mut().zip(&self.bodies) {
+            *flag = !b.lost;
         }
+        let t0 = self.t - self.dt;
+        observer.step(&Step {
+            t0,
+            t1: self.t,
+            c0: &self.prev_centres,
+            c1: &self.centres,
+            v0: &self.prev_vels,
+            v1: &self.vels,
+            in_play: &self.in_play,
+        })?;
+        let interval = self.scene.output.track_interval;
+        loop {
+            let ts = self.next_track as f64 * interval;
+            if ts > self.t + 1e-12 {
+                return Ok(());
+            }
+            self.sample(observer, t0, ts)?;
+        }
+    }
+
+    /// A track sample at `ts` [s] in the step that started at `t0` [s].
+    fn sample(&mut self, observer: &mut dyn Observer, t0: f64, ts: f64) -> Result<()> {
+        let step = Step {
+            t0,
+            t1: self.t,
+            c0: &self.prev_centres,
+            c1: &self.centres,
+            v0: &self.prev_vels,
+            v1: &self.vels,
+            in_play: &self.in_play,
+        };
         self.rows.clear();
-        for (i, b) in self.bodies.iter().enumerate() {
-            if b.lost {
+        for i in 0..self.bodies.len() {
+            let (c, v) = step.at(i, ts);
+            self.sample_centres[i] = c;
+            if !self.in_play[i] {
                 continue;
             }
-            let (c, v) = (self.centres[i], self.vels[i]);
             self.rows.push(TrackRow {
-                t: self.t,
+                t: ts,
                 id: i,
                 x: c[0],
                 y: c[1],
@@ -373,15 +424,16 @@ impl World {
             self.hspeed_max = self.hspeed_max.max(hs);
             self.hspeed_count += 1;
         }
-        observer.tracks(self.t, &self.rows)?;
-        observer.positions(self.t, &self.centres)?;
-        self.next_track += self.scene.output.track_interval;
+        observer.tracks(ts, &self.rows)?;
+        observer.positions(ts, &self.sample_centres)?;
+        self.next_track += 1;
         Ok(())
     }
 
     /// Stage 2: a half kick of gravity, rapier's drift and sphere-sphere collisions, a half kick.
     fn move_bodies(&mut self) {
         self.prev_centres.copy_from_slice(&self.centres);
+        self.prev_vels.copy_from_slice(&self.vels);
         let a = [0.0, 0.0, -self.g];
         self.rapier.kick(&self.bodies, 0.5 * self.dt, a);
         self.rapier.world.step();

@@ -1,0 +1,513 @@
+//! Statistics of horizontal (x, y) tracks of many spheres, simulated or filmed from above: the
+//! quantities active-matter papers compare, computed as trackpy computes them where trackpy has
+//! them, so a filmed dataset and a simulated one can be set side by side.
+//!
+//! - [`msd`]: the mean-squared displacement, time-averaged per particle over all pairs of frames
+//!   present (gaps allowed), then ensemble-averaged with trackpy's weights (`trackpy.emsd`); fitted
+//!   exponents at short and long lags and the effective diffusion coefficient.
+//! - [`velocity`]: velocities by finite differences at the frame rate (as a video gives them),
+//!   their autocorrelation, persistence time and Green-Kubo diffusion coefficient, and the
+//!   speed distribution.
+//! - [`pairs`]: the 2-D pair correlation g(r) with edge correction (trackpy's
+//!   `pair_correlation_2d` for a box, the same idea for a disc), the rate of sphere-sphere
+//!   contacts, and the time spent near a wall.
+//! - [`drift`]: trackpy's `compute_drift`, and its subtraction.
+//! - [`read`]: trackpy's CSV (`frame, particle, x, y`, pixels) and this project's tracks CSV
+//!   (`t, id, x, y, ...`, metres), with errors naming the line and column.
+//!
+//! Positions are in metres and times in seconds throughout; a dataset is a set of [`Track`]s
+//! sampled at whole frames of one frame interval.
+
+pub mod drift;
+pub mod msd;
+pub mod pairs;
+pub mod read;
+pub mod velocity;
+
+use crate::error::{Error, Result};
+use serde::Serialize;
+
+/// One particle's track: positions at increasing whole frames (gaps allowed).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track {
+    /// The particle's id in the source.
+    pub id: i64,
+    /// Frames, strictly increasing [-].
+    pub frames: Vec<i64>,
+    /// Horizontal positions, one per frame [m].
+    pub x: Vec<f64>,
+    /// Horizontal positions, one per frame [m].
+    pub y: Vec<f64>,
+}
+
+impl Track {
+    /// Frames from the first to the last, inclusive [-].
+    pub fn span(&self) -> i64 {
+        match (self.frames.first(), self.frames.last()) {
+            (Some(a), Some(b)) => b - a + 1,
+            _ => 0,
+        }
+    }
+}
+
+/// A dataset: tracks sampled every `frame_interval` seconds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tracks {
+    /// Time between frames [s] (1 / frames per second).
+    pub frame_interval: f64,
+    /// The particles' tracks, by increasing id.
+    pub tracks: Vec<Track>,
+}
+
+/// The region the sphere centres move in, centred on the origin, for the edge correction of
+/// g(r) and the time near a wall.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Arena {
+    /// The rectangle spanned by all positions (trackpy's default box); no wall.
+    BoundingBox,
+    /// A square of half-side `half` [m] (a flat plate), walled if `wall`.
+    Square {
+        /// Half the side [m].
+        half: f64,
+        /// Whether a rim wall bounds it.
+        wall: bool,
+    },
+    /// A disc of radius `radius` [m] (the paper's dish seen from above), walled if `wall`.
+    Disc {
+        /// Radius [m].
+        radius: f64,
+        /// Whether a rim wall bounds it.
+        wall: bool,
+    },
+}
+
+/// How to compute the statistics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StatsOptions {
+    /// Sphere diameter [m]: the contact distance, the wall distance, the g(r) scale.
+    pub diameter: f64,
+    /// Longest lag of the MSD and VACF [frames]; `None`: half the longest track's span.
+    pub max_lag: Option<usize>,
+    /// Subtract the drift (trackpy's `compute_drift`) before anything else.
+    pub subtract_drift: bool,
+    /// Where the centres move (edge correction, walls).
+    pub arena: Arena,
+    /// Largest pair distance of g(r) [m]; `None`: five diameters.
+    pub pair_cutoff: Option<f64>,
+    /// Bin width of g(r) [m]; `None`: a tenth of a diameter.
+    pub pair_bin: Option<f64>,
+    /// Bins of the speed histogram [-].
+    pub speed_bins: usize,
+}
+
+impl StatsOptions {
+    /// Defaults for spheres of `diameter` [m] in `arena`.
+    pub fn new(diameter: f64, arena: Arena) -> Self {
+        StatsOptions {
+            diameter,
+            max_lag: None,
+            subtract_drift: false,
+            arena,
+            pair_cutoff: None,
+            pair_bin: None,
+            speed_bins: 40,
+        }
+    }
+}
+
+/// Every statistic of one dataset.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrackStats {
+    /// Particles [-].
+    pub particles: usize,
+    /// Distinct frames with at least one particle [-].
+    pub frames: usize,
+    /// Rows (particle-frames) [-].
+    pub rows: usize,
+    /// Time between frames [s].
+    pub frame_interval: f64,
+    /// From the first frame to the last [s].
+    pub duration: f64,
+    /// Whether the drift was subtracted.
+    pub drift_subtracted: bool,
+    /// Mean-squared displacement and its fits.
+    pub msd: msd::Msd,
+    /// Velocity autocorrelation, persistence, Green-Kubo diffusion.
+    pub vacf: velocity::Vacf,
+    /// Horizontal speed distribution.
+    pub speed: velocity::Speeds,
+    /// Pair correlation g(r).
+    pub pair_correlation: pairs::PairCorrelation,
+    /// Sphere-sphere contacts (centres closer than a diameter) per sphere per second [1/s].
+    pub contact_rate: f64,
+    /// Share of sphere-frames whose edge is within one diameter of a wall (centre within 1.5
+    /// diameters); `None` without a wall [-].
+    pub wall_fraction: Option<f64>,
+}
+
+/// Distances between two datasets' statistics, one per statistic.
+#[derive(Debug, Clone, Serialize)]
+pub struct StatsDistance {
+    /// Two-sample Kolmogorov-Smirnov statistic of the speed distributions (largest difference
+    /// of the cumulative distributions) [-].
+    pub speed_ks: f64,
+    /// Root-mean-square difference of ln MSD over the common lags [-] (a relative difference).
+    pub msd_log_rms: f64,
+    /// Root-mean-square difference of the normalised VACF over the common lags [-].
+    pub vacf_rms: f64,
+    /// Root-mean-square difference of g(r) over the common bins [-].
+    pub pair_correlation_rms: f64,
+    /// |a - b| / mean of the contact rates [-]; 0 if both are 0.
+    pub contact_rate_relative: f64,
+    /// |a - b| of the wall fractions; `None` unless both have one [-].
+    pub wall_fraction_difference: Option<f64>,
+    /// |a - b| / mean of the persistence times; `None` unless both have one [-].
+    pub persistence_time_relative: Option<f64>,
+}
+
+impl Tracks {
+    /// Checks the dataset can give statistics: at least two particles, two frames, and not
+    /// every position the same point. `source` names it in messages.
+    pub fn check(&self, source: &str) -> Result<()> {
+        if !(self.frame_interval.is_finite() && self.frame_interval > 0.0) {
+            return Err(Error::invalid(
+                &format!("{source}: frame interval"),
+                self.frame_interval,
+                "a positive time between frames [s]",
+            ));
+        }
+        if self.tracks.len() < 2 {
+            return Err(Error::invalid(
+                &format!("{source}: column particle"),
+                format!("{} particle(s)", self.tracks.len()),
+                "at least two particles (pair statistics need two)",
+            ));
+        }
+        let frames = self.frame_numbers();
+        if frames.len() < 2 {
+            return Err(Error::invalid(
+                &format!("{source}: column frame"),
+                format!("{} frame(s)", frames.len()),
+                "at least two frames (displacements need two)",
+            ));
+        }
+        let first = (self.tracks[0].x[0], self.tracks[0].y[0]);
+        let all_same = self
+            .tracks
+            .iter()
+            .all(|t| t.x.iter().zip(&t.y).all(|p| (*p.0, *p.1) == first));
+        if all_same {
+            return Err(Error::invalid(
+                &format!("{source}: columns x, y"),
+                format!("every position at ({}, {})", first.0, first.1),
+                "positions that are not all the same point",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The distinct frames with at least one particle, increasing.
+    pub fn frame_numbers(&self) -> Vec<i64> {
+        let mut f: Vec<i64> = self
+            .tracks
+            .iter()
+            .flat_map(|t| t.frames.iter().copied())
+            .collect();
+        f.sort_unstable();
+        f.dedup();
+        f
+    }
+
+    /// Every row (particle-frame) [-].
+    pub fn rows(&self) -> usize {
+        self.tracks.iter().map(|t| t.frames.len()).sum()
+    }
+
+    /// The positions frame by frame, for each frame present (increasing).
+    pub fn by_frame(&self) -> Vec<pairs::Frame> {
+        let mut rows: Vec<(i64, usize, f64, f64)> = self
+            .tracks
+            .iter()
+            .enumerate()
+            .flat_map(|(k, t)| {
+                t.frames
+                    .iter()
+                    .zip(t.x.iter().zip(&t.y))
+                    .map(move |(&f, (&x, &y))| (f, k, x, y))
+            })
+            .collect();
+        rows.sort_by_key(|r| (r.0, r.1));
+        let mut out: Vec<pairs::Frame> = Vec::new();
+        for (f, k, x, y) in rows {
+            match out.last_mut() {
+                Some(frame) if frame.frame == f => {
+                    frame.ids.push(k);
+                    frame.points.push((x, y));
+                }
+                _ => out.push(pairs::Frame {
+                    frame: f,
+                    ids: vec![k],
+                    points: vec![(x, y)],
+                }),
+            }
+        }
+        out
+    }
+
+    /// Every statistic, after checking the dataset (`source` names it).
+    pub fn stats(&self, opts: &StatsOptions, source: &str) -> Result<TrackStats> {
+        self.check(source)?;
+        crate::error::check_range("diameter", opts.diameter, 1e-9, 1e3)?;
+        let owned;
+        let data = if opts.subtract_drift {
+            owned = drift::subtract(self, &drift::compute(self));
+            &owned
+        } else {
+            self
+        };
+        let longest = data.tracks.iter().map(Track::span).max().unwrap_or(0);
+        let max_lag = opts
+            .max_lag
+            .unwrap_or((longest / 2).max(1) as usize)
+            .clamp(1, (longest - 1).max(1) as usize);
+        let frames = data.frame_numbers();
+        let by_frame = data.by_frame();
+        let d = opts.diameter;
+        let cutoff = opts.pair_cutoff.unwrap_or(5.0 * d);
+        let bin = opts.pair_bin.unwrap_or(0.1 * d);
+        crate::error::check_range("pair cutoff", cutoff, 1e-9, 1e3)?;
+        crate::error::check_range("pair bin", bin, 1e-12, cutoff)?;
+        let arena = pairs::Region::of(opts.arena, &by_frame);
+        Ok(TrackStats {
+            particles: data.tracks.len(),
+            frames: frames.len(),
+            rows: data.rows(),
+            frame_interval: data.frame_interval,
+            duration: (frames[frames.len() - 1] - frames[0]) as f64 * data.frame_interval,
+            drift_subtracted: opts.subtract_drift,
+            msd: msd::ensemble(data, max_lag),
+            vacf: velocity::vacf(data, max_lag),
+            speed: velocity::speeds(data, opts.speed_bins.max(1)),
+            pair_correlation: pairs::pair_correlation(&by_frame, &arena, cutoff, bin),
+            contact_rate: pairs::contact_rate(&by_frame, d, data.frame_interval),
+            wall_fraction: pairs::wall_fraction(&by_frame, &arena, d),
+        })
+    }
+}
+
+impl TrackStats {
+    /// The distance of each statistic between `self` and `other`.
+    pub fn distance(&self, other: &TrackStats) -> StatsDistance {
+        let relative = |a: f64, b: f64| {
+            let m = 0.5 * (a.abs() + b.abs());
+            if m > 0.0 { (a - b).abs() / m } else { 0.0 }
+        };
+        StatsDistance {
+            speed_ks: velocity::ks_statistic(&self.speed.sorted, &other.speed.sorted),
+            msd_log_rms: rms_common(
+                &self.msd.lag_time,
+                &self.msd.msd,
+                &other.msd.lag_time,
+                &other.msd.msd,
+                |a, b| (a > 0.0 && b > 0.0).then(|| a.ln() - b.ln()),
+            ),
+            vacf_rms: rms_common(
+                &self.vacf.lag_time,
+                &self.vacf.normalized,
+                &other.vacf.lag_time,
+                &other.vacf.normalized,
+                |a, b| Some(a - b),
+            ),
+            pair_correlation_rms: rms_common(
+                &self.pair_correlation.r,
+                &self.pair_correlation.g,
+                &other.pair_correlation.r,
+                &other.pair_correlation.g,
+                |a, b| Some(a - b),
+            ),
+            contact_rate_relative: relative(self.contact_rate, other.contact_rate),
+            wall_fraction_difference: match (self.wall_fraction, other.wall_fraction) {
+                (Some(a), Some(b)) => Some((a - b).abs()),
+                _ => None,
+            },
+            persistence_time_relative: match (
+                self.vacf.persistence_time,
+                other.vacf.persistence_time,
+            ) {
+                (Some(a), Some(b)) => Some(relative(a, b)),
+                _ => None,
+            },
+        }
+    }
+}
+
+/// Root-mean-square of `diff` over the abscissae the two series share (to 1e-9 relative),
+/// where both values are finite and `diff` gives a value; NaN if none.
+fn rms_common(
+    xa: &[f64],
+    ya: &[f64],
+    xb: &[f64],
+    yb: &[f64],
+    diff: impl Fn(f64, f64) -> Option<f64>,
+) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    let mut j = 0;
+    for (x, a) in xa.iter().zip(ya) {
+        while j < xb.len() && xb[j] < x * (1.0 - 1e-9) {
+            j += 1;
+        }
+        if j < xb.len() && (xb[j] - x).abs() <= 1e-9 * x.abs().max(1e-300) {
+            let b = yb[j];
+            if a.is_finite()
+                && b.is_finite()
+                && let Some(d) = diff(*a, b)
+            {
+                sum += d * d;
+                n += 1;
+            }
+        }
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        (sum / n as f64).sqrt()
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod testing {
+    //! Synthetic tracks with known statistics.
+
+    use super::{Track, Tracks};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, StandardNormal, Uniform};
+
+    /// Active Brownian particles in the plane: speed `v0` [m/s], direction diffusing with
+    /// rotational diffusion 1/`tau` (persistence time `tau` [s]), sampled at `fps` for
+    /// `frames` frames, integrated with 50 substeps per frame; no walls.
+    pub fn active_brownian(
+        particles: usize,
+        frames: usize,
+        fps: f64,
+        v0: f64,
+        tau: f64,
+        seed: u64,
+    ) -> Tracks {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let sub = 50;
+        let h = 1.0 / (fps * sub as f64);
+        let angle = Uniform::new(0.0, std::f64::consts::TAU).unwrap();
+        let tracks = (0..particles)
+            .map(|p| {
+                let (mut x, mut y) = (0.0f64, 0.0f64);
+                let mut theta: f64 = angle.sample(&mut rng);
+                let mut t = Track {
+                    id: p as i64,
+                    frames: Vec::with_capacity(frames),
+                    x: Vec::with_capacity(frames),
+                    y: Vec::with_capacity(frames),
+                };
+                for f in 0..frames {
+                    t.frames.push(f as i64);
+                    t.x.push(x);
+                    t.y.push(y);
+                    for _ in 0..sub {
+                        // Midpoint in the angle: second order in h.
+                        let n: f64 = StandardNormal.sample(&mut rng);
+                        let dtheta = (2.0 * h / tau).sqrt() * n;
+                        let mid = theta + 0.5 * dtheta;
+                        x += v0 * h * mid.cos();
+                        y += v0 * h * mid.sin();
+                        theta += dtheta;
+                    }
+                }
+                t
+            })
+            .collect();
+        Tracks {
+            frame_interval: 1.0 / fps,
+            tracks,
+        }
+    }
+
+    /// The closed-form MSD of an active Brownian particle [m^2] at lag `t` [s]:
+    /// 2 v0^2 tau^2 (t/tau - 1 + e^{-t/tau}).
+    pub fn abp_msd(v0: f64, tau: f64, t: f64) -> f64 {
+        2.0 * v0 * v0 * tau * tau * (t / tau - 1.0 + (-t / tau).exp())
+    }
+}
+
+#[cfg(test)]
+// The expected values are trackpy's output, printed to 17 digits.
+#[allow(clippy::excessive_precision)]
+mod tests {
+    use super::testing::*;
+    use super::*;
+
+    #[test]
+    fn bad_datasets_are_refused_naming_the_column() {
+        let one = |frames: Vec<i64>, x: Vec<f64>| Track {
+            id: 0,
+            y: vec![0.0; x.len()],
+            frames,
+            x,
+        };
+        let single_particle = Tracks {
+            frame_interval: 0.01,
+            tracks: vec![one(vec![0, 1], vec![0.0, 1.0])],
+        };
+        let e = single_particle.check("a.csv").unwrap_err().to_string();
+        assert!(
+            e.contains("a.csv: column particle") && e.contains("two particles"),
+            "{e}"
+        );
+        let single_frame = Tracks {
+            frame_interval: 0.01,
+            tracks: vec![
+                one(vec![3], vec![0.0]),
+                Track {
+                    id: 1,
+                    ..one(vec![3], vec![1.0])
+                },
+            ],
+        };
+        let e = single_frame.check("a.csv").unwrap_err().to_string();
+        assert!(
+            e.contains("column frame") && e.contains("two frames"),
+            "{e}"
+        );
+        let one_point = Tracks {
+            frame_interval: 0.01,
+            tracks: vec![
+                one(vec![0, 1], vec![2.0, 2.0]),
+                Track {
+                    id: 1,
+                    ..one(vec![0, 1], vec![2.0, 2.0])
+                },
+            ],
+        };
+        let e = one_point.check("a.csv").unwrap_err().to_string();
+        assert!(
+            e.contains("columns x, y") && e.contains("same point"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_dataset_is_at_distance_zero_from_itself_and_not_from_another() {
+        let a = active_brownian(20, 400, 50.0, 0.2, 0.5, 1);
+        let b = active_brownian(20, 400, 50.0, 0.3, 0.1, 2);
+        let opts = StatsOptions::new(0.015, Arena::BoundingBox);
+        let (sa, sb) = (a.stats(&opts, "a").unwrap(), b.stats(&opts, "b").unwrap());
+        let same = sa.distance(&sa);
+        assert_eq!(same.speed_ks, 0.0);
+        assert_eq!(same.msd_log_rms, 0.0);
+        assert_eq!(same.vacf_rms, 0.0);
+        let other = sa.distance(&sb);
+        assert!(other.speed_ks > 0.5, "{other:?}");
+        assert!(other.msd_log_rms > 0.3, "{other:?}");
+        assert!(other.persistence_time_relative.unwrap() > 0.5, "{other:?}");
+    }
+}

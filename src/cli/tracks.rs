@@ -1,0 +1,500 @@
+//! Tracks against video: `tracks` (statistics of tracks, filmed or simulated), `render` (the
+//! top-down video a camera would film) and `calibrate-kicks` (the kick model fitted to a video).
+
+use super::{names, print};
+use clap::Args;
+use leidenfrost::analysis::tracks::read::{Format, Units, read_tracks};
+use leidenfrost::analysis::tracks::{Arena, StatsOptions, TrackStats, Tracks};
+use leidenfrost::error::{Result, check_range};
+use leidenfrost::material::Sphere;
+use leidenfrost::output::camera::{Camera, DEFAULT_FPS, DEFAULT_SIZE, FrameSampler, TrackpyWriter};
+use leidenfrost::output::files::Outputs;
+use leidenfrost::output::plot;
+use leidenfrost::output::video::{ImageSink, Look, PngSequence, Renderer};
+use leidenfrost::world::calibrate::{self, KickSearch};
+use leidenfrost::world::plate::{Plate, PlateShape};
+use leidenfrost::world::scene::{self, Fidelity, Scene};
+use leidenfrost::world::sim::{self, RunOptions};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The bundled Fig. 1a scene, the default of `calibrate-kicks`.
+const FIG1A: &str = include_str!("../../scenes/fig1a.toml");
+
+/// The camera's flags, shared by `render`, `run --tracks-format trackpy` and the readers of
+/// trackpy files.
+#[derive(Args, Clone, Debug)]
+pub struct CameraArgs {
+    /// Frames per second of the camera (trackpy files: of the video).
+    #[arg(long, default_value_t = DEFAULT_FPS)]
+    pub fps: f64,
+    /// Image width [px] (even).
+    #[arg(long, default_value_t = DEFAULT_SIZE)]
+    pub width: u32,
+    /// Image height [px] (even).
+    #[arg(long, default_value_t = DEFAULT_SIZE)]
+    pub height: u32,
+    /// Size of a pixel on the plate [m]; default: the plate fills the image with a 5 % margin.
+    #[arg(long)]
+    pub metres_per_pixel: Option<f64>,
+}
+
+impl CameraArgs {
+    /// The camera over `plate`, validated.
+    pub fn camera(&self, plate: &Plate) -> Result<Camera> {
+        let mut cam = Camera::fitting(plate, self.fps, self.width, self.height);
+        if let Some(m) = self.metres_per_pixel {
+            cam.metres_per_pixel = m;
+        }
+        cam.validate("--")?;
+        Ok(cam)
+    }
+}
+
+/// Where the centres move for the statistics: the plate less a sphere radius.
+fn arena_of(scene: &Scene) -> Arena {
+    let inner = scene.plate.radius - scene.sphere.radius();
+    let wall = scene.plate.rim_height > 0.0;
+    match scene.plate.shape {
+        PlateShape::Flat => Arena::Square { half: inner, wall },
+        PlateShape::Dish => Arena::Disc {
+            radius: inner,
+            wall,
+        },
+    }
+}
+
+#[derive(Args)]
+pub struct TracksArgs {
+    /// Tracks files: trackpy's CSV (columns frame, particle, x, y in pixels; others ignored)
+    /// or `leidenfrost run --tracks` CSV (t, id, x, y, ... in seconds and metres). The first is
+    /// the reference the others are compared with.
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Metres per pixel of trackpy files.
+    #[arg(long)]
+    metres_per_pixel: Option<f64>,
+    /// Frames per second of trackpy files (for native files: the frame rate to bin their times
+    /// to; default their median time step).
+    #[arg(long)]
+    fps: Option<f64>,
+    /// The pixel (column,row) of the plate's centre in trackpy files (default 0,0; `render`
+    /// and `run --tracks-format trackpy` put it at the image centre, e.g. 511.5,511.5).
+    #[arg(long, value_delimiter = ',', num_args = 2)]
+    origin_px: Option<Vec<f64>>,
+    /// The scene the tracks come from: its plate bounds g(r)'s edge correction and the wall
+    /// time, its sphere sets the diameter. Left out: the data's bounding box, no wall.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Sphere diameter [m] (contacts, wall, g(r) scale); default the scene's or the paper's.
+    #[arg(long)]
+    diameter: Option<f64>,
+    /// Longest lag of the MSD and VACF [frames] (default half the longest track; trackpy's
+    /// emsd default is 100).
+    #[arg(long)]
+    max_lag: Option<usize>,
+    /// Subtract the drift first (trackpy's compute_drift).
+    #[arg(long)]
+    subtract_drift: bool,
+    /// Largest distance of g(r) [m] (default 5 diameters).
+    #[arg(long)]
+    pair_cutoff: Option<f64>,
+    /// Bin width of g(r) [m] (default a tenth of a diameter).
+    #[arg(long)]
+    pair_bin: Option<f64>,
+    /// Draw the statistics of every file overlaid (MSD, VACF, speeds, g(r)) to this PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The statistics options and units of a `tracks`-like command.
+fn stats_setup(
+    scene: Option<&Path>,
+    diameter: Option<f64>,
+    max_lag: Option<usize>,
+) -> Result<(StatsOptions, Option<Scene>)> {
+    let sc = scene.map(scene::load_scene).transpose()?;
+    let d = diameter
+        .or(sc.as_ref().map(|s| s.sphere.diameter))
+        .unwrap_or(Sphere::default().diameter);
+    check_range("--diameter", d, 1e-6, 10.0)?;
+    let arena = sc.as_ref().map_or(Arena::BoundingBox, arena_of);
+    let mut opts = StatsOptions::new(d, arena);
+    opts.max_lag = max_lag;
+    Ok((opts, sc))
+}
+
+pub fn tracks(a: TracksArgs) -> Result<()> {
+    let start = Instant::now();
+    let mut out = Outputs::with_inputs(a.files.iter().map(PathBuf::as_path));
+    if let Some(p) = &a.plot {
+        out.check("--plot", p)?;
+    }
+    let (mut opts, _) = stats_setup(a.scene.as_deref(), a.diameter, a.max_lag)?;
+    opts.subtract_drift = a.subtract_drift;
+    opts.pair_cutoff = a.pair_cutoff;
+    opts.pair_bin = a.pair_bin;
+    let units = Units {
+        metres_per_pixel: a.metres_per_pixel,
+        fps: a.fps,
+        origin_px: a.origin_px.as_deref().map_or((0.0, 0.0), |v| (v[0], v[1])),
+    };
+    let mut sets: Vec<(String, Format, TrackStats)> = Vec::new();
+    for f in &a.files {
+        let name = f.display().to_string();
+        let (data, format) = read_tracks(f, &units)?;
+        let stats = data.stats(&opts, &name)?;
+        sets.push((name, format, stats));
+    }
+    if let Some(path) = &a.plot {
+        let labelled: Vec<(&str, &TrackStats)> =
+            sets.iter().map(|(n, _, s)| (n.as_str(), s)).collect();
+        out.write(path, |tmp| plot::track_stats(tmp, &labelled, opts.diameter))?;
+    }
+    out.commit()?;
+    let comparisons: Vec<serde_json::Value> = sets
+        .iter()
+        .skip(1)
+        .map(|(name, _, s)| {
+            json!({ "reference": sets[0].0, "file": name, "distance": sets[0].2.distance(s) })
+        })
+        .collect();
+    let value = json!({
+        "datasets": sets.iter().map(|(n, f, s)| json!({"file": n, "format": f, "stats": s})).collect::<Vec<_>>(),
+        "comparisons": comparisons,
+        "wall_seconds": start.elapsed().as_secs_f64(),
+    });
+    print(a.json, value, || {
+        let mut s = String::new();
+        for (n, _, st) in &sets {
+            s += &format!(
+                "{n}: {} particles, {} frames ({:.2} s at {:.1} fps)\n  MSD exponent {} at {:.3}-{:.3} s, {} at {:.2}-{:.2} s; D_eff {} m^2/s\n  VACF persistence {} s, Green-Kubo D {:.3e} m^2/s\n  speed mean {:.3} median {:.3} p95 {:.3} max {:.3} m/s; contacts {:.3} /sphere/s; wall fraction {}\n",
+                st.particles,
+                st.frames,
+                st.duration,
+                1.0 / st.frame_interval,
+                fmt_opt(st.msd.short_exponent),
+                st.msd.short_range[0],
+                st.msd.short_range[1],
+                fmt_opt(st.msd.long_exponent),
+                st.msd.long_range[0],
+                st.msd.long_range[1],
+                fmt_opt(st.msd.diffusion_coefficient),
+                fmt_opt(st.vacf.persistence_time),
+                st.vacf.green_kubo_diffusion,
+                st.speed.mean,
+                st.speed.median,
+                st.speed.p95,
+                st.speed.max,
+                st.contact_rate,
+                fmt_opt(st.wall_fraction),
+            );
+        }
+        for (n, _, st) in sets.iter().skip(1) {
+            let d = sets[0].2.distance(st);
+            s += &format!(
+                "{n} against {}: speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}, g(r) RMS {:.3}\n",
+                sets[0].0, d.speed_ks, d.msd_log_rms, d.vacf_rms, d.pair_correlation_rms
+            );
+        }
+        s.trim_end().to_string()
+    });
+    Ok(())
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map_or("-".into(), |x| format!("{x:.3}"))
+}
+
+#[derive(Args)]
+pub struct RenderArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// The video: a path ending in .mp4 (H.264), or a new directory for a PNG sequence with
+    /// video.json.
+    #[arg(long)]
+    out: PathBuf,
+    /// Write the ground truth (each sphere's position at each frame's middle instant) in
+    /// trackpy's format: frame, particle, x, y in pixels.
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    #[command(flatten)]
+    camera: CameraArgs,
+    /// Simulated time [s] (overrides the scene's `duration`).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Normal-response model (overrides the scene's).
+    #[arg(long, value_parser = names::<Fidelity>(&Fidelity::NAMES))]
+    fidelity: Option<Fidelity>,
+    /// Localisation noise: standard deviation of each drawn disc's offset, per frame [px].
+    #[arg(long, default_value_t = 0.0)]
+    jitter_px: f64,
+    /// Standard deviation of the noise added to each pixel [grey levels of 255].
+    #[arg(long, default_value_t = 0.0)]
+    pixel_noise: f64,
+    /// Motion blur: the share of the frame interval the shutter is open, in [0, 1].
+    #[arg(long, default_value_t = 0.0)]
+    blur: f64,
+    /// Seed of the noises.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads for the contacts (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Directory of the response maps' cache.
+    #[arg(long)]
+    cache_dir: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Instants per frame for a motion blur over `blur` of the frame interval (odd, so the middle
+/// one is the frame's time).
+fn subframes(blur: f64) -> u32 {
+    if blur > 0.0 { 7 } else { 1 }
+}
+
+/// An MP4 or PNG-sequence sink.
+enum Images {
+    #[cfg(feature = "h264")]
+    Mp4(Box<leidenfrost::output::video::Mp4Writer>),
+    Png(PngSequence),
+}
+
+impl ImageSink for Images {
+    fn frame(&mut self, grey: &[u8]) -> Result<()> {
+        match self {
+            #[cfg(feature = "h264")]
+            Images::Mp4(w) => w.frame(grey),
+            Images::Png(p) => p.frame(grey),
+        }
+    }
+
+    fn finish(&mut self) -> Result<()> {
+        match self {
+            #[cfg(feature = "h264")]
+            Images::Mp4(w) => w.finish(),
+            Images::Png(p) => p.finish(),
+        }
+    }
+}
+
+pub fn render(a: RenderArgs) -> Result<()> {
+    let sc = scene::load_scene(&a.scene)?;
+    let camera = a.camera.camera(&sc.plate)?;
+    check_range("--jitter-px", a.jitter_px, 0.0, 1e3)?;
+    check_range("--pixel-noise", a.pixel_noise, 0.0, 255.0)?;
+    check_range("--blur", a.blur, 0.0, 1.0)?;
+    let mp4 = a.out.extension().is_some_and(|e| e == "mp4");
+    let mut out = Outputs::with_inputs([a.scene.as_path()]);
+    if mp4 {
+        out.check("--out", &a.out)?;
+    } else {
+        out.check_new_dir("--out", &a.out)?;
+    }
+    if let Some(t) = &a.truth {
+        out.check("--truth", t)?;
+    }
+    let duration = a.duration.unwrap_or(sc.duration);
+    check_range("--duration", duration, 1e-6, 1e5)?;
+    let frames = (duration * camera.fps).floor() as u64 + 1;
+    let tmp = out.reserve(&a.out);
+    let images = if mp4 {
+        #[cfg(feature = "h264")]
+        {
+            Images::Mp4(Box::new(leidenfrost::output::video::Mp4Writer::create(
+                &tmp, &camera, frames,
+            )?))
+        }
+        #[cfg(not(feature = "h264"))]
+        {
+            return Err(leidenfrost::error::Error::invalid(
+                "--out",
+                a.out.display(),
+                "a directory for PNG frames: this build has no H.264 (built without the h264 feature)",
+            ));
+        }
+    } else {
+        Images::Png(PngSequence::create(&tmp, &camera)?)
+    };
+    let sub = subframes(a.blur);
+    let truth = match &a.truth {
+        Some(t) => Some(TrackpyWriter::create(&out.reserve(t), camera, sub)?),
+        None => None,
+    };
+    let look = Look {
+        radius: sc.sphere.radius(),
+        jitter_px: a.jitter_px,
+        pixel_noise: a.pixel_noise,
+        seed: a.seed,
+    };
+    let renderer = Renderer::new(camera, look, sub, images, truth);
+    let mut sampler = FrameSampler::new(camera, sub, a.blur, renderer);
+    let opts = RunOptions {
+        fidelity: a.fidelity,
+        duration: Some(duration),
+        interrupt: Some(super::progress::interrupt_flag()),
+        threads: a.threads.unwrap_or(0),
+        cache_dir: Some(
+            a.cache_dir
+                .clone()
+                .unwrap_or_else(super::run::default_cache_dir),
+        ),
+    };
+    let summary = sim::run(&sc, &opts, &mut sampler)?;
+    use leidenfrost::output::camera::FrameSink;
+    sampler.sink.finish()?;
+    let written = sampler.sink.frames;
+    out.commit()?;
+    let value = json!({
+        "out": a.out,
+        "format": if mp4 { "mp4" } else { "png" },
+        "frames": written,
+        "width": camera.width,
+        "height": camera.height,
+        "fps": camera.fps,
+        "metres_per_pixel": camera.metres_per_pixel,
+        "origin_px": camera.origin_px(),
+        "truth": a.truth,
+        "run": summary,
+    });
+    print(a.json, value, || {
+        format!(
+            "{} frames of {}x{} px at {} fps ({} m per pixel, plate centre at pixel {:?}) to {}",
+            written,
+            camera.width,
+            camera.height,
+            camera.fps,
+            camera.metres_per_pixel,
+            camera.origin_px(),
+            a.out.display()
+        )
+    });
+    Ok(())
+}
+
+#[derive(Args)]
+pub struct CalibrateKicksArgs {
+    /// The filmed tracks: trackpy's CSV (frame, particle, x, y in pixels) or a `run --tracks`
+    /// CSV.
+    #[arg(long)]
+    video_tracks: PathBuf,
+    /// Metres per pixel of the video.
+    #[arg(long)]
+    metres_per_pixel: Option<f64>,
+    /// Frames per second of the video.
+    #[arg(long)]
+    fps: Option<f64>,
+    /// The scene to fit the kicks of (default: the bundled fig1a.toml at map detail).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Simulated time of each evaluation [s].
+    #[arg(long, default_value_t = KickSearch::default().duration)]
+    duration: f64,
+    /// Grid points per parameter.
+    #[arg(long, default_value_t = KickSearch::default().grid)]
+    grid: usize,
+    /// Nelder-Mead iterations after the grid.
+    #[arg(long, default_value_t = KickSearch::default().iterations)]
+    iterations: usize,
+    /// Fits with further seeds: the answer is the mean of all fits, its uncertainty their
+    /// spread.
+    #[arg(long, default_value_t = KickSearch::default().repeats)]
+    repeats: usize,
+    /// Seed of the first fit (the further fits use the next ones).
+    #[arg(long, default_value_t = KickSearch::default().seed)]
+    seed: u64,
+    /// Range of kicks.fraction searched.
+    #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = KickSearch::default().fraction_range)]
+    fraction_range: Vec<f64>,
+    /// Range of kicks.retention searched.
+    #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = KickSearch::default().retention_range)]
+    retention_range: Vec<f64>,
+    /// Longest lag of the MSD [frames] (default half the longest track).
+    #[arg(long)]
+    max_lag: Option<usize>,
+    /// Normal-response model of the evaluations (default the scene's; fig1a: map).
+    #[arg(long, value_parser = names::<Fidelity>(&Fidelity::NAMES))]
+    fidelity: Option<Fidelity>,
+    /// Directory of the response maps' cache.
+    #[arg(long)]
+    cache_dir: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
+    let start = Instant::now();
+    let sc = match &a.scene {
+        Some(p) => scene::load_scene(p)?,
+        None => {
+            let mut s = scene::parse_scene(FIG1A, "fig1a.toml (bundled)")?;
+            s.fidelity = Fidelity::Map;
+            s
+        }
+    };
+    let units = Units {
+        metres_per_pixel: a.metres_per_pixel,
+        fps: a.fps,
+        origin_px: (0.0, 0.0),
+    };
+    let (video_tracks, _): (Tracks, Format) = read_tracks(&a.video_tracks, &units)?;
+    let (mut stats, _) = stats_setup(None, Some(sc.sphere.diameter), a.max_lag)?;
+    stats.arena = Arena::BoundingBox;
+    let name = a.video_tracks.display().to_string();
+    let video = video_tracks.stats(&stats, &name)?;
+    // The same longest lag for the simulations as for the video.
+    stats.max_lag = Some(video.msd.max_lag);
+    let search = KickSearch {
+        fraction_range: [a.fraction_range[0], a.fraction_range[1]],
+        retention_range: [a.retention_range[0], a.retention_range[1]],
+        grid: a.grid,
+        iterations: a.iterations,
+        duration: a.duration,
+        seed: a.seed,
+        repeats: a.repeats,
+        fps: 1.0 / video_tracks.frame_interval,
+    };
+    let opts = RunOptions {
+        fidelity: a.fidelity,
+        interrupt: None,
+        threads: 0,
+        cache_dir: Some(
+            a.cache_dir
+                .clone()
+                .unwrap_or_else(super::run::default_cache_dir),
+        ),
+        duration: None,
+    };
+    let fit = calibrate::calibrate_kicks(&sc, &video, &search, &opts, &stats)?;
+    let value = json!({
+        "video_tracks": name,
+        "fit": fit,
+        "wall_seconds": start.elapsed().as_secs_f64(),
+    });
+    print(a.json, value, || {
+        format!(
+            "kicks.fraction = {:.4} +- {:.4}, kicks.retention = {:.4} +- {:.4} (objective {:.4}: \
+             speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}; persistence {}) after {} runs",
+            fit.fraction,
+            fit.fraction_std,
+            fit.retention,
+            fit.retention_std,
+            fit.objective,
+            fit.distance.speed_ks,
+            fit.distance.msd_log_rms,
+            fit.distance.vacf_rms,
+            fit.distance
+                .persistence_time_relative
+                .map_or("-".into(), |p| format!("{:.1} % apart", 100.0 * p)),
+            fit.evaluations
+        )
+    });
+    Ok(())
+}

@@ -1,0 +1,376 @@
+//! Tracks against video: trackpy's format in and out, the rendered video, the kick calibration.
+
+use leidenfrost::analysis::tracks::read::{Units, read_tracks};
+use leidenfrost::analysis::tracks::{Arena, StatsOptions};
+use leidenfrost::world::calibrate::{KickSearch, calibrate_kicks, simulated_stats};
+use leidenfrost::world::scene::{Kicks, parse_scene};
+use leidenfrost::world::sim::RunOptions;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
+        .args(args)
+        .env(
+            "LEIDENFROST_CACHE",
+            std::env::temp_dir().join("leidenfrost-tracks-cache"),
+        )
+        .output()
+        .expect("binary runs")
+}
+
+fn ok_json(args: &[&str]) -> serde_json::Value {
+    let out = bin(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("leidenfrost-tracks-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const FIG1A: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
+
+#[test]
+fn trackpy_output_of_run_gives_the_statistics_of_the_native_tracks() {
+    let d = temp_dir("roundtrip");
+    let (native, trackpy) = (d.join("native.csv"), d.join("trackpy.csv"));
+    let common = [
+        "run",
+        FIG1A,
+        "--no-scene-outputs",
+        "--duration",
+        "3",
+        "--json",
+    ];
+    ok_json(&[&common[..], &["--tracks", s(&native)]].concat());
+    let run = ok_json(
+        &[
+            &common[..],
+            &[
+                "--tracks",
+                s(&trackpy),
+                "--tracks-format",
+                "trackpy",
+                "--fps",
+                "120",
+            ],
+        ]
+        .concat(),
+    );
+    assert_eq!(run["spheres"], 5);
+    let text = std::fs::read_to_string(&trackpy).unwrap();
+    assert!(text.starts_with("frame,particle,x,y\n"), "{}", &text[..40]);
+    // The camera fits the plate (half-side 15 cm, 5 % margin) in 1024 px.
+    let mpp = 2.0 * 0.15 * 1.05 / 1024.0;
+    let a = ok_json(&["tracks", s(&native), "--json"]);
+    let b = ok_json(&[
+        "tracks",
+        s(&trackpy),
+        "--metres-per-pixel",
+        &mpp.to_string(),
+        "--fps",
+        "120",
+        "--json",
+    ]);
+    let (sa, sb) = (&a["datasets"][0]["stats"], &b["datasets"][0]["stats"]);
+    assert_eq!(a["datasets"][0]["format"], "native");
+    assert_eq!(b["datasets"][0]["format"], "trackpy");
+    assert_eq!(sa["rows"], sb["rows"]);
+    assert_eq!(sa["frames"], 361);
+    for key in [
+        ["msd", "diffusion_coefficient"],
+        ["vacf", "green_kubo_diffusion"],
+        ["vacf", "persistence_time"],
+        ["speed", "mean"],
+        ["speed", "p95"],
+    ] {
+        let (x, y) = (
+            sa[key[0]][key[1]].as_f64().unwrap(),
+            sb[key[0]][key[1]].as_f64().unwrap(),
+        );
+        assert!((x / y - 1.0).abs() < 1e-9, "{key:?}: {x} vs {y}");
+    }
+    for (x, y) in sa["msd"]["msd"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(sb["msd"]["msd"].as_array().unwrap())
+    {
+        let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+        assert!((x / y - 1.0).abs() < 1e-9, "{x} vs {y}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Checks `frames` of `width` against the truth table: every sphere in it whose disc (radius
+/// `radius_px`) touches no other is a bright disc at its truth position within `tolerance` px.
+fn discs_where_the_truth_says(
+    frames: &[Vec<u8>],
+    width: usize,
+    truth: &Path,
+    radius_px: f64,
+    tolerance: f64,
+) {
+    let (t, _) = read_tracks(
+        truth,
+        &Units {
+            metres_per_pixel: Some(1.0),
+            fps: Some(1.0),
+            origin_px: (0.0, 0.0),
+        },
+    )
+    .unwrap();
+    let by_frame = t.by_frame();
+    assert_eq!(by_frame.len(), frames.len(), "a truth row set per frame");
+    let mut checked = 0;
+    for f in &by_frame {
+        let blobs =
+            leidenfrost::output::video::blob_centroids(&frames[f.frame as usize], width, 100, 5);
+        for (k, &(x, y)) in f.points.iter().enumerate() {
+            // Two spheres side by side from above make one blob: leave those out.
+            let alone = f.points.iter().enumerate().all(|(j, p)| {
+                j == k || ((p.0 - x).powi(2) + (p.1 - y).powi(2)).sqrt() > 2.0 * radius_px + 2.0
+            });
+            if !alone {
+                continue;
+            }
+            checked += 1;
+            // Pixels read back as metres with an origin of 0: x = column, y = -row.
+            let (col, row) = (x, -y);
+            let nearest = blobs
+                .iter()
+                .map(|b| ((b.0 - col).powi(2) + (b.1 - row).powi(2)).sqrt())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest < tolerance,
+                "frame {}: disc at ({col}, {row}) off by {nearest} px",
+                f.frame
+            );
+        }
+    }
+    assert!(checked > 4 * frames.len(), "only {checked} discs checked");
+}
+
+#[test]
+fn a_rendered_video_decodes_with_the_discs_where_the_truth_puts_them() {
+    let d = temp_dir("render");
+    let (truth, pngs) = (d.join("truth.csv"), d.join("frames"));
+    let camera = [
+        "--fps",
+        "60",
+        "--width",
+        "192",
+        "--height",
+        "192",
+        "--duration",
+        "0.5",
+    ];
+    let v = ok_json(
+        &[
+            &[
+                "render",
+                FIG1A,
+                "--out",
+                s(&pngs),
+                "--truth",
+                s(&truth),
+                "--json",
+            ][..],
+            &camera[..],
+        ]
+        .concat(),
+    );
+    assert_eq!(v["frames"], 31);
+    let (info, frames) = leidenfrost::output::video::read_png_sequence(&pngs).unwrap();
+    assert_eq!(
+        (info.frames, info.width, info.height, info.fps),
+        (31, 192, 192, 60.0)
+    );
+    assert_eq!(frames.len(), 31);
+    assert!(frames.iter().all(|f| f.len() == 192 * 192));
+    // The plate (15 cm half-side, 5 % margin) in 192 px: the paper's sphere is 4.5 px in radius.
+    let r_px = 0.5 * 1.49e-2 / (2.0 * 0.15 * 1.05 / 192.0);
+    discs_where_the_truth_says(&frames, 192, &truth, r_px, 0.5);
+
+    #[cfg(feature = "h264")]
+    {
+        let (mp4, truth) = (d.join("video.mp4"), d.join("truth-mp4.csv"));
+        ok_json(
+            &[
+                &[
+                    "render",
+                    FIG1A,
+                    "--out",
+                    s(&mp4),
+                    "--truth",
+                    s(&truth),
+                    "--json",
+                ][..],
+                &camera[..],
+            ]
+            .concat(),
+        );
+        let (info, frames) = leidenfrost::output::video::read_mp4(&mp4).unwrap();
+        assert_eq!((info.frames, info.width, info.height), (31, 192, 192));
+        assert!((info.fps - 60.0).abs() < 1e-9, "fps {}", info.fps);
+        assert_eq!(frames.len(), 31);
+        discs_where_the_truth_says(&frames, 192, &truth, r_px, 1.0);
+    }
+    // Motion blur and noise still leave the discs where the truth says, within a pixel.
+    let (blurred, truth) = (d.join("blurred"), d.join("truth-blur.csv"));
+    ok_json(
+        &[
+            &[
+                "render",
+                FIG1A,
+                "--out",
+                s(&blurred),
+                "--truth",
+                s(&truth),
+                "--blur",
+                "0.5",
+                "--pixel-noise",
+                "3",
+                "--json",
+            ][..],
+            &camera[..],
+        ]
+        .concat(),
+    );
+    let (_, frames) = leidenfrost::output::video::read_png_sequence(&blurred).unwrap();
+    discs_where_the_truth_says(&frames, 192, &truth, r_px, 1.0);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn bad_tracks_files_are_refused_naming_line_and_column_and_nothing_is_written() {
+    let d = temp_dir("bad");
+    let plot = d.join("stats.png");
+    let cases: [(&str, &[&str]); 6] = [
+        (
+            "frame,particle,x\n0,0,1\n0,1,2\n",
+            &["line 1", "column y is missing"],
+        ),
+        (
+            "frame,particle,x,y\n0,0,1,2\n1,0,one,2\n",
+            &["line 3, column x", "\"one\""],
+        ),
+        (
+            "frame,particle,x,y\n0,0,1,2\n-3,0,1,2\n",
+            &["line 3, column frame", ">= 0"],
+        ),
+        (
+            "frame,particle,x,y\n4,0,1,2\n4,1,3,2\n",
+            &["column frame", "two frames"],
+        ),
+        (
+            "frame,particle,x,y\n0,0,1,2\n1,0,3,2\n",
+            &["column particle", "two particles"],
+        ),
+        (
+            "frame,particle,x,y\n0,0,1,2\n0,1,1,2\n1,0,1,2\n1,1,1,2\n",
+            &["columns x, y", "same point"],
+        ),
+    ];
+    for (k, (text, needles)) in cases.iter().enumerate() {
+        let f = d.join(format!("bad{k}.csv"));
+        std::fs::write(&f, text).unwrap();
+        let out = bin(&[
+            "tracks",
+            s(&f),
+            "--metres-per-pixel",
+            "1e-3",
+            "--fps",
+            "100",
+            "--plot",
+            s(&plot),
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{text:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        for n in needles.iter() {
+            assert!(err.contains(n), "{text:?}: {err:?} lacks {n:?}");
+        }
+        assert!(!plot.exists(), "{text:?} left the plot");
+    }
+    // Positions in pixels without a scale are refused too.
+    let f = d.join("bad0.csv");
+    std::fs::write(&f, "frame,particle,x,y\n0,0,1,2\n").unwrap();
+    let out = bin(&["tracks", s(&f)]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("metres per pixel"));
+    let names: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with("bad"))
+        .collect();
+    assert!(names.is_empty(), "left behind: {names:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn the_kick_calibration_recovers_known_kicks_from_another_seed() {
+    // A crowd of 12 spheres on a walled hot plate at map detail, filmed at 60 fps for 40 s with
+    // known kicks; the calibration starts from another seed.
+    let scene = parse_scene(
+        r#"
+duration = 40.0
+fidelity = "map"
+[plate]
+radius = 0.25
+rim_height = 0.1
+[model]
+map_points = 60
+[spawn]
+count = 12
+region = [-0.2, 0.2, -0.2, 0.2]
+drop_height = [0.01, 0.04]
+"#,
+        "calibration.toml",
+    )
+    .unwrap();
+    let truth = Kicks {
+        fraction: 0.3,
+        retention: 0.6,
+    };
+    let opts = RunOptions {
+        cache_dir: Some(std::env::temp_dir().join("leidenfrost-tracks-cache")),
+        ..RunOptions::default()
+    };
+    let mut stats = StatsOptions::new(scene.sphere.diameter, Arena::BoundingBox);
+    stats.max_lag = Some(600);
+    let video = simulated_stats(&scene, &opts, &stats, truth, 7, 40.0, 60.0).unwrap();
+    let search = KickSearch {
+        grid: 4,
+        iterations: 15,
+        duration: 40.0,
+        seed: 1,
+        repeats: 2,
+        fps: 60.0,
+        fraction_range: [0.05, 0.8],
+        retention_range: [0.0, 0.95],
+    };
+    let fit = calibrate_kicks(&scene, &video, &search, &opts, &stats).unwrap();
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(
+        rel(fit.fraction, truth.fraction) < 0.1 && rel(fit.retention, truth.retention) < 0.1,
+        "fit {:.4}, {:.4} against {}, {} ({fit:?})",
+        fit.fraction,
+        fit.retention,
+        truth.fraction,
+        truth.retention
+    );
+    assert!(fit.fraction_std.is_finite() && fit.retention_std.is_finite());
+    assert!(fit.distance.speed_ks < 0.1, "{:?}", fit.distance);
+}
