@@ -17,6 +17,7 @@ import json
 import os
 
 import numpy as np
+import pandas as pd
 import trackpy as tp
 from PIL import Image
 
@@ -30,14 +31,26 @@ def main():
     a = p.parse_args()
     info = json.load(open(os.path.join(a.frames, "video.json")))
     files = sorted(glob.glob(os.path.join(a.frames, "frame_*.png")))
-    frames = [np.asarray(Image.open(f), dtype=float) for f in files]
     radius = a.radius_px
     if radius is None:
         # The paper's sphere, 1.49 cm across, at the camera's scale.
         radius = 0.5 * 1.49e-2 / info["metres_per_pixel"]
     diameter = 2 * int(radius) + 3  # trackpy wants an odd size a little above the disc's
     tp.quiet()
-    features = tp.batch(frames, diameter, minmass=0.5 * 219 * np.pi * radius**2, processes=1)
+    # The rendered plate is clean: no bandpass (which biases trackpy's centroid of a flat disc
+    # this large by ~4 px here); a filmed video may want trackpy's default preprocessing.
+    # One frame at a time: a video does not fit in memory as floats.
+    located = []
+    for k, f in enumerate(files):
+        found = tp.locate(
+            np.asarray(Image.open(f)),
+            diameter,
+            minmass=0.3 * 219 * np.pi * radius**2,
+            preprocess=False,
+        )
+        found["frame"] = k
+        located.append(found)
+    features = pd.concat(located, ignore_index=True)
     tracks = tp.link(features, search_range=a.search_px, memory=3)
     tracks.to_csv(a.out)
     print(

@@ -1,5 +1,7 @@
 //! Tracks against video: trackpy's format in and out, the rendered video, the kick calibration.
 
+mod common;
+
 use leidenfrost::analysis::tracks::read::{Units, read_tracks};
 use leidenfrost::analysis::tracks::{Arena, StatsOptions};
 use leidenfrost::world::calibrate::{KickSearch, calibrate_kicks, simulated_stats};
@@ -373,4 +375,47 @@ drop_height = [0.01, 0.04]
     );
     assert!(fit.fraction_std.is_finite() && fit.retention_std.is_finite());
     assert!(fit.distance.speed_ks < 0.1, "{:?}", fit.distance);
+}
+
+#[test]
+fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
+    let d = temp_dir("rrd");
+    let (truth, frames, rrd) = (d.join("truth.csv"), d.join("frames"), d.join("run.rrd"));
+    let camera = ["--fps", "60", "--width", "192", "--height", "192", "--duration", "0.5"];
+    ok_json(
+        &[
+            &["render", FIG1A, "--out", s(&frames), "--truth", s(&truth), "--json"][..],
+            &camera[..],
+        ]
+        .concat(),
+    );
+    // The "filmed" tracks are the rendered truth: same camera, same time axis.
+    ok_json(
+        &[
+            &[
+                "run",
+                FIG1A,
+                "--no-scene-outputs",
+                "--rrd",
+                s(&rrd),
+                "--video-tracks",
+                s(&truth),
+                "--json",
+            ][..],
+            &camera[..],
+        ]
+        .concat(),
+    );
+    let cli = common::rerun_cli();
+    let out = Command::new(&cli)
+        .args(["rrd", "verify"])
+        .arg(&rrd)
+        .env("CI", "true")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Without the recording, the video tracks have nowhere to go.
+    let refused = bin(&["run", FIG1A, "--no-scene-outputs", "--video-tracks", s(&truth)]);
+    assert_eq!(refused.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&d);
 }

@@ -19,6 +19,30 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// Two numbers written `a,b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pair(pub f64, pub f64);
+
+impl std::fmt::Display for Pair {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{},{}", self.0, self.1)
+    }
+}
+
+impl std::str::FromStr for Pair {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        match parts.as_slice() {
+            [a, b] => match (a.parse::<f64>(), b.parse::<f64>()) {
+                (Ok(a), Ok(b)) if a.is_finite() && b.is_finite() => Ok(Pair(a, b)),
+                _ => Err(format!("two finite numbers a,b, not {s:?}")),
+            },
+            _ => Err(format!("two numbers written a,b, not {s:?}")),
+        }
+    }
+}
+
 /// The bundled Fig. 1a scene, the default of `calibrate-kicks`.
 const FIG1A: &str = include_str!("../../scenes/fig1a.toml");
 
@@ -81,8 +105,8 @@ pub struct TracksArgs {
     fps: Option<f64>,
     /// The pixel (column,row) of the plate's centre in trackpy files (default 0,0; `render`
     /// and `run --tracks-format trackpy` put it at the image centre, e.g. 511.5,511.5).
-    #[arg(long, value_delimiter = ',', num_args = 2)]
-    origin_px: Option<Vec<f64>>,
+    #[arg(long)]
+    origin_px: Option<Pair>,
     /// The scene the tracks come from: its plate bounds g(r)'s edge correction and the wall
     /// time, its sphere sets the diameter. Left out: the data's bounding box, no wall.
     #[arg(long)]
@@ -141,7 +165,7 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
     let units = Units {
         metres_per_pixel: a.metres_per_pixel,
         fps: a.fps,
-        origin_px: a.origin_px.as_deref().map_or((0.0, 0.0), |v| (v[0], v[1])),
+        origin_px: a.origin_px.map_or((0.0, 0.0), |p| (p.0, p.1)),
     };
     let mut sets: Vec<(String, Format, TrackStats)> = Vec::new();
     for f in &a.files {
@@ -409,12 +433,12 @@ pub struct CalibrateKicksArgs {
     /// Seed of the first fit (the further fits use the next ones).
     #[arg(long, default_value_t = KickSearch::default().seed)]
     seed: u64,
-    /// Range of kicks.fraction searched.
-    #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = KickSearch::default().fraction_range)]
-    fraction_range: Vec<f64>,
-    /// Range of kicks.retention searched.
-    #[arg(long, value_delimiter = ',', num_args = 2, default_values_t = KickSearch::default().retention_range)]
-    retention_range: Vec<f64>,
+    /// Range of kicks.fraction searched, as min,max.
+    #[arg(long, default_value_t = Pair(KickSearch::default().fraction_range[0], KickSearch::default().fraction_range[1]))]
+    fraction_range: Pair,
+    /// Range of kicks.retention searched, as min,max.
+    #[arg(long, default_value_t = Pair(KickSearch::default().retention_range[0], KickSearch::default().retention_range[1]))]
+    retention_range: Pair,
     /// Longest lag of the MSD [frames] (default half the longest track).
     #[arg(long)]
     max_lag: Option<usize>,
@@ -452,8 +476,8 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
     // The same longest lag for the simulations as for the video.
     stats.max_lag = Some(video.msd.max_lag);
     let search = KickSearch {
-        fraction_range: [a.fraction_range[0], a.fraction_range[1]],
-        retention_range: [a.retention_range[0], a.retention_range[1]],
+        fraction_range: [a.fraction_range.0, a.fraction_range.1],
+        retention_range: [a.retention_range.0, a.retention_range.1],
         grid: a.grid,
         iterations: a.iterations,
         duration: a.duration,

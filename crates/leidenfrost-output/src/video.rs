@@ -101,7 +101,9 @@ impl<I: ImageSink> Renderer<I> {
     }
 
     /// Adds a disc of radius `r` [px] at (`cx`, `cy`) [px] with weight `w` to the accumulator:
-    /// coverage of each pixel by the disc, anti-aliased over one pixel at its edge.
+    /// coverage of each pixel by the disc, anti-aliased over one pixel at its edge, shaded as a
+    /// lit sphere (full brightness at the centre, 60 % at the rim) so that a locator finds one
+    /// maximum per disc.
     fn disc(&mut self, cx: f64, cy: f64, r: f64, w: f32) {
         let (wd, ht) = (self.camera.width as i64, self.camera.height as i64);
         let (x0, x1) = ((cx - r - 1.0).floor() as i64, (cx + r + 1.0).ceil() as i64);
@@ -109,9 +111,11 @@ impl<I: ImageSink> Renderer<I> {
         for j in y0.max(0)..=y1.min(ht - 1) {
             for i in x0.max(0)..=x1.min(wd - 1) {
                 let d = ((i as f64 - cx).powi(2) + (j as f64 - cy).powi(2)).sqrt();
-                let cover = (r + 0.5 - d).clamp(0.0, 1.0) as f32;
+                let cover = (r + 0.5 - d).clamp(0.0, 1.0);
                 if cover > 0.0 {
-                    self.acc[(j * wd + i) as usize] += w * cover;
+                    let q = (d / r).min(1.0);
+                    let shade = 0.6 + 0.4 * (1.0 - q * q).sqrt();
+                    self.acc[(j * wd + i) as usize] += w * (cover * shade) as f32;
                 }
             }
         }
