@@ -381,10 +381,27 @@ drop_height = [0.01, 0.04]
 fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
     let d = temp_dir("rrd");
     let (truth, frames, rrd) = (d.join("truth.csv"), d.join("frames"), d.join("run.rrd"));
-    let camera = ["--fps", "60", "--width", "192", "--height", "192", "--duration", "0.5"];
+    let camera = [
+        "--fps",
+        "60",
+        "--width",
+        "192",
+        "--height",
+        "192",
+        "--duration",
+        "0.5",
+    ];
     ok_json(
         &[
-            &["render", FIG1A, "--out", s(&frames), "--truth", s(&truth), "--json"][..],
+            &[
+                "render",
+                FIG1A,
+                "--out",
+                s(&frames),
+                "--truth",
+                s(&truth),
+                "--json",
+            ][..],
             &camera[..],
         ]
         .concat(),
@@ -413,9 +430,19 @@ fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
         .env("CI", "true")
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // Without the recording, the video tracks have nowhere to go.
-    let refused = bin(&["run", FIG1A, "--no-scene-outputs", "--video-tracks", s(&truth)]);
+    let refused = bin(&[
+        "run",
+        FIG1A,
+        "--no-scene-outputs",
+        "--video-tracks",
+        s(&truth),
+    ]);
     assert_eq!(refused.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&d);
 }
