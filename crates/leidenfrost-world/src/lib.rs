@@ -10,9 +10,11 @@
 //! - [`response`]: the chain's response over impact speed, tabulated and cached on disk.
 //! - [`sim`]: the [`sim::World`], stepped stage by stage, reporting to a [`sim::Observer`].
 //! - [`calibrate`]: the lateral kicks fitted to the statistics of filmed tracks.
+//! - [`baseline`]: a bare rapier world of the same scene, the yardstick of the world's cost.
 
 #![warn(missing_docs)]
 
+pub mod baseline;
 pub mod calibrate;
 pub mod plate;
 pub mod response;

@@ -2,14 +2,14 @@
 //! sphere to it and the local normal (parry3d point projection), its surface height, the rim
 //! wall. One type serves the scene, the world, the recording and the figures.
 //!
-//! The flat plate is a parry3d `HalfSpace` with normal +z; the dish (the paper's curved plate)
-//! is the inside of a parry3d `Ball` of the radius of curvature centred above the plate's
-//! centre, so its surface is z = R - sqrt(R^2 - x^2 - y^2). Queries run in rapier's f32 (a
+//! The flat plate is the half-space z <= 0 (the gap of a sphere is z - r, written out); the dish
+//! (the paper's curved plate) is the inside of a parry3d `Ball` of the radius of curvature
+//! centred above the plate's centre, so its surface is z = R - sqrt(R^2 - x^2 - y^2). Queries run in rapier's f32 (a
 //! resolution of ~0.06 um at 0.8 m); the world keeps its own state in f64.
 
 use parry3d::math::{Pose, Vector};
 use parry3d::query::PointQuery;
-use parry3d::shape::{Ball, HalfSpace};
+use parry3d::shape::Ball;
 use serde::{Deserialize, Serialize};
 
 /// Shape of the plate.
@@ -100,11 +100,9 @@ impl Plate {
     pub fn gap_and_normal(&self, c: [f64; 3], r: f64) -> (f64, [f64; 3]) {
         let p = Vector::new(c[0] as f32, c[1] as f32, c[2] as f32);
         let (foot, n) = match self.curvature_radius() {
-            None => {
-                let plane = HalfSpace::new(Vector::Z);
-                let proj = plane.project_point(&Pose::IDENTITY, p, false);
-                (to_f64(proj.point), [0.0, 0.0, 1.0])
-            }
+            // The half-space z <= 0: its projection is the foot (x, y, 0), so the gap is z - r
+            // exactly; written out, as this runs for every sphere at every step.
+            None => return (c[2] - r, [0.0, 0.0, 1.0]),
             Some(rc) if c[2] > 0.5 * rc => {
                 // Far above the cap (no contact possible): the nearest point of the whole Ball
                 // would be on its upper half, so measure down to the cap instead.

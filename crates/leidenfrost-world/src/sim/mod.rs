@@ -140,6 +140,13 @@ pub fn levels(fidelity: Fidelity, n: usize, traced: &[usize]) -> Vec<Level> {
 /// One sphere's bookkeeping beside its rapier body.
 struct Body {
     handle: RigidBodyHandle,
+    /// Whether rapier's continuous collision detection is on for it (only while it moves a
+    /// quarter radius or more per step).
+    ccd: bool,
+    /// Whether rapier treats it as held by the plate (dominance group 1).
+    held: bool,
+    /// Whether the coupling changed its state this step (to be written back to rapier).
+    dirty: bool,
     level: Level,
     /// Its own generator for the kicks (scene seed, stream = id): thread-count independent.
     rng: ChaCha8Rng,
@@ -271,7 +278,7 @@ impl World {
             (None, None)
         };
 
-        let mut rapier = Rapier::new(&plate, dt)?;
+        let mut rapier = Rapier::new(dt, sphere.diameter);
         let r = sphere.radius();
         let mut bodies = Vec::with_capacity(n);
         for (id, s) in specs.iter().enumerate() {
@@ -282,6 +289,9 @@ impl World {
             rng.set_stream(id as u64);
             bodies.push(Body {
                 handle,
+                ccd: false,
+                held: false,
+                dirty: false,
                 level: levels[id],
                 rng,
                 contact: None,
@@ -484,6 +494,7 @@ impl World {
             if v_cross >= 0.0 {
                 // Pushed into the plate while moving away (a collision): put it back.
                 *c = self.plate.place(*c, r, 0.0);
+                b.dirty = true;
                 continue;
             }
             let speed = -v_cross;
@@ -519,6 +530,7 @@ impl World {
                 v_in: speed,
                 normal,
             });
+            b.dirty = true;
         }
         Ok(())
     }
@@ -580,6 +592,7 @@ impl World {
                     b.resting = false;
                     continue;
                 }
+                b.dirty = true;
                 // Pinned to the plate along the normal; slides against Coulomb friction.
                 let speed = dot(vt, vt).sqrt();
                 let slowed = (speed - friction * g * dt).max(0.0);
@@ -596,6 +609,7 @@ impl World {
                 continue;
             };
             let state = contact.state(t);
+            b.dirty = true;
             if !state.done {
                 self.centres[i] = self.plate.place(c, r, state.offset);
                 self.vels[i] = add(vt, scale(nrm, state.normal_speed));
@@ -647,19 +661,34 @@ impl World {
         Ok(())
     }
 
-    /// Stage 6: the f64 state back into rapier.
+    /// Stage 6: the f64 state of the spheres the coupling changed back into rapier (the others
+    /// are rapier's own, read exactly), their dominance, and continuous collision detection
+    /// for the spheres fast enough to need it.
     fn write_state(&mut self) {
         let planar = self.scene.dimensions == 2;
-        for (i, b) in self.bodies.iter().enumerate() {
+        let quarter_radius = 0.25 * self.sphere.radius();
+        for (i, b) in self.bodies.iter_mut().enumerate() {
+            if b.lost {
+                continue;
+            }
             let body = &mut self.rapier.world.bodies[b.handle];
             // A sphere held by the plate (in contact or resting) does not give way to a free
             // one: rapier treats it as infinitely heavy in their collision.
-            body.set_dominance_group(if b.contact.is_some() || b.resting {
-                1
-            } else {
-                0
-            });
+            let held = b.contact.is_some() || b.resting;
+            if held != b.held {
+                body.set_dominance_group(if held { 1 } else { 0 });
+                b.held = held;
+            }
             let (c, v) = (self.centres[i], self.vels[i]);
+            let fast = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() * self.dt > quarter_radius;
+            if fast != b.ccd {
+                body.enable_ccd(fast);
+                b.ccd = fast;
+            }
+            if !b.dirty {
+                continue;
+            }
+            b.dirty = false;
             let y = if planar { 0.0 } else { c[1] };
             let vy = if planar { 0.0 } else { v[1] };
             body.set_translation(Vector::new(c[0] as f32, y as f32, c[2] as f32), true);
@@ -725,18 +754,15 @@ impl World {
 }
 
 impl Rapier {
-    /// A world without gravity (the coupling applies it) holding the plate as a fixed collider
-    /// in a group the spheres do not collide with: rapier never forms a sphere-plate pair, the
-    /// coupling owns those.
-    fn new(plate: &Plate, dt: f64) -> Result<Rapier> {
+    /// A world of spheres only, without gravity (the coupling applies it) and without the plate
+    /// (the coupling owns every sphere-plate contact), with rapier's tolerances at the scale of
+    /// the spheres: its default length unit of a metre fattens every sphere's broad-phase box by
+    /// 4 cm, which for 1.5 cm spheres makes ~10 candidate pairs per sphere instead of ~0.2.
+    fn new(dt: f64, diameter: f64) -> Rapier {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
-        world.integration_parameters.dt = dt as f32;
-        // Reused contact points let small fast balls pass through each other.
-        world.integration_parameters.contact_recycling = false;
-        let plate_groups = InteractionGroups::new(PLATE, Group::NONE, InteractionTestMode::And);
-        world.insert_collider(plate_collider(plate)?.collision_groups(plate_groups), None);
-        Ok(Rapier { world })
+        world.integration_parameters = rapier_parameters(dt, diameter);
+        Rapier { world }
     }
 
     /// Adds a sphere with its centre at `centre` [m] moving at `velocity` [m/s].
@@ -764,14 +790,11 @@ impl Rapier {
                 velocity[2] as f32,
             ))
             .locked_axes(locked)
-            .ccd_enabled(true)
             .can_sleep(false);
-        let sphere_groups = InteractionGroups::new(SPHERES, SPHERES, InteractionTestMode::And);
         let collider = ColliderBuilder::ball(sphere.radius() as f32)
             .mass(sphere.mass as f32)
             .restitution(scene.contact.restitution as f32)
-            .friction(scene.contact.friction as f32)
-            .collision_groups(sphere_groups);
+            .friction(scene.contact.friction as f32);
         self.world.insert(body, collider).0
     }
 
@@ -795,43 +818,20 @@ impl Rapier {
     }
 }
 
-/// Collision group of the spheres.
-const SPHERES: Group = Group::GROUP_1;
-/// Collision group of the plate, which nothing collides with.
-const PLATE: Group = Group::GROUP_2;
-
-/// The plate as a rapier collider: a 1 cm thick cuboid under a flat plate, a triangle mesh of
-/// the spherical cap for a dish.
-fn plate_collider(plate: &Plate) -> Result<ColliderBuilder> {
-    let half = plate.radius as f32;
-    match plate.curvature_radius() {
-        None => {
-            Ok(ColliderBuilder::cuboid(half, half, 0.005)
-                .translation(Vector::new(0.0, 0.0, -0.005)))
-        }
-        Some(_) => {
-            let k = 48usize;
-            let mut vertices = Vec::with_capacity((k + 1) * (k + 1));
-            for i in 0..=k {
-                for j in 0..=k {
-                    let x = -plate.radius + 2.0 * plate.radius * i as f64 / k as f64;
-                    let y = -plate.radius + 2.0 * plate.radius * j as f64 / k as f64;
-                    let z = plate.surface_height(x, y);
-                    vertices.push(Vector::new(x as f32, y as f32, z as f32));
-                }
-            }
-            let at = |i: usize, j: usize| (i * (k + 1) + j) as u32;
-            let mut indices = Vec::with_capacity(2 * k * k);
-            for i in 0..k {
-                for j in 0..k {
-                    indices.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
-                    indices.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
-                }
-            }
-            ColliderBuilder::trimesh(vertices, indices)
-                .map_err(|e| Error::Internal(format!("the dish's mesh: {e:?}")))
-        }
-    }
+/// Rapier's parameters for spheres of `diameter` [m] stepped by `dt` [s] (shared with the bare
+/// baseline world).
+pub fn rapier_parameters(dt: f64, diameter: f64) -> IntegrationParameters {
+    let mut p = IntegrationParameters {
+        dt: dt as f32,
+        ..IntegrationParameters::default()
+    };
+    // Tolerances at the spheres' scale (see `Rapier::new`), with the absolute speed cap kept
+    // at rapier's 400 m/s of its default metre.
+    p.length_unit = diameter as f32;
+    p.normalized_max_linear_velocity = 400.0 / p.length_unit;
+    // Reused contact points let small fast balls pass through each other.
+    p.contact_recycling = false;
+    p
 }
 
 /// Time in [0, dt] at which g0 + vn0 s + an s^2 / 2 first reaches zero (gap g0 > 0 closing).

@@ -1,0 +1,88 @@
+//! The world's cost against a bare rapier world, for one crowd size per process (so the peak
+//! memory it prints is this configuration's).
+//!
+//! `cargo run --release --example world_scaling -- N [--fidelity map|chain] [--duration S]
+//! [--rrd]`
+//!
+//! The crowd is `crowd.toml`'s density (500 spheres on a square of half-side 0.6 m) at N spheres:
+//! half-side 0.6 sqrt(N / 500) m, a 3 cm rim, bottoms 1-4 cm up. It prints one Markdown row: wall
+//! time per simulated second of the bare rapier world (the same spheres, plate, rim and step, rapier
+//! resolving every contact), of the world at the fidelity asked for (with the rerun recording if
+//! `--rrd`, written to the system's temporary folder), their ratio, and the process's peak
+//! resident memory.
+
+use leidenfrost::output::recording::Recorder;
+use leidenfrost::world::baseline::BareWorld;
+use leidenfrost::world::scene::{Fidelity, parse_scene};
+use leidenfrost::world::sim::{RunOptions, run};
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<f64>().ok())
+            })
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn main() -> leidenfrost::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(500);
+    let flag = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .map(|i| args[i + 1].clone())
+    };
+    let fidelity: Fidelity =
+        flag("--fidelity").map_or(Fidelity::Map, |f| f.parse().expect("fidelity"));
+    let duration: f64 = flag("--duration").map_or(2.0, |d| d.parse().expect("seconds"));
+    let record = args.iter().any(|a| a == "--rrd");
+    let half = 0.6 * (n as f64 / 500.0).sqrt();
+    let text = format!(
+        "duration = {duration}\nseed = 1\n[plate]\nradius = {half}\nrim_height = 0.03\n\
+         [spawn]\ncount = {n}\nregion = [{lo}, {hi}, {lo}, {hi}]\ndrop_height = [0.01, 0.04]\n",
+        lo = -half + 0.05,
+        hi = half - 0.05
+    );
+    let mut scene = parse_scene(&text, "scaling")?;
+    scene.fidelity = fidelity;
+
+    let mut bare = BareWorld::new(&scene)?;
+    let bare_wall = bare.run_for(duration);
+
+    let opts = RunOptions {
+        cache_dir: Some(std::env::temp_dir().join("leidenfrost-example-cache")),
+        ..Default::default()
+    };
+    // The map is built (or read) before the timing starts.
+    if fidelity != Fidelity::Chain {
+        let mut short = scene.clone();
+        short.duration = scene.world_step;
+        run(&short, &opts, &mut ())?;
+    }
+    let summary = if record {
+        let path = std::env::temp_dir().join(format!("leidenfrost-scaling-{n}.rrd"));
+        let radii = vec![scene.sphere.radius(); n];
+        let mut rec = Recorder::create(&path, &scene.plate, &radii, 0.42)?;
+        let s = run(&scene, &opts, &mut rec)?;
+        rec.finish()?;
+        s
+    } else {
+        run(&scene, &opts, &mut ())?
+    };
+    let world = summary.wall_seconds / summary.duration;
+    let base = bare_wall / duration;
+    println!(
+        "| {n} | {} | {} | {base:.4} | {world:.4} | {:.2} | {:.2} | {:.0} |",
+        fidelity.name(),
+        if record { "yes" } else { "no" },
+        world / base,
+        1.0 / world,
+        peak_rss_mb()
+    );
+    Ok(())
+}
