@@ -6,6 +6,7 @@ mod common;
 use common::rerun_cli;
 
 use leidenfrost::output::recording::Recorder;
+use leidenfrost::output::recording::inspect::RecordingFile;
 use leidenfrost::world::plate::{Plate, PlateShape};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -56,24 +57,27 @@ fn dish_plate() -> Plate {
     }
 }
 
-/// Records 3 spheres bouncing for 50 frames, with a few impacts and a chain trace.
-fn record(path: &Path, plate: &Plate) {
-    let mut rec = Recorder::create(path, plate, &RADII, 0.42).expect("recorder created");
-    let dt = 1.0 / 120.0;
-    for frame in 0..50 {
+/// Where sphere `id` (radius `r` [m]) is at time `t` [s]: circling and bouncing.
+fn centre(id: usize, r: f64, t: f64) -> [f64; 3] {
+    let phase = t * (3.0 + id as f64) + id as f64;
+    let bounce = (t * 8.0 + id as f64).sin().abs();
+    [0.03 * phase.cos(), 0.03 * phase.sin(), r + 0.02 * bounce]
+}
+
+/// Records spheres of `radii` bouncing for `frames` frames `dt` [s] apart, with a few impacts
+/// and a chain trace of sphere 1.
+fn record_spheres(path: &Path, plate: &Plate, radii: &[f64], frames: usize, dt: f64) {
+    let mut rec = Recorder::create(path, plate, radii, 0.42).expect("recorder created");
+    for frame in 0..frames {
         let t = frame as f64 * dt;
-        let centres: Vec<[f64; 3]> = RADII
+        let centres: Vec<[f64; 3]> = radii
             .iter()
             .enumerate()
-            .map(|(id, r)| {
-                let phase = t * (3.0 + id as f64) + id as f64;
-                let bounce = (t * 8.0 + id as f64).sin().abs();
-                [0.03 * phase.cos(), 0.03 * phase.sin(), r + 0.02 * bounce]
-            })
+            .map(|(id, r)| centre(id, *r, t))
             .collect();
         rec.frame(t, &centres).expect("frame recorded");
         if frame % 15 == 7 {
-            for id in 0..RADII.len() {
+            for id in 0..radii.len() {
                 rec.impact(t, id, (id as f64 - 1.0) * 3e-6)
                     .expect("impact recorded");
             }
@@ -88,6 +92,11 @@ fn record(path: &Path, plate: &Plate) {
         .collect();
     rec.chain_trace(1, &samples).expect("chain trace recorded");
     rec.finish().expect("recording finished");
+}
+
+/// Records 3 spheres bouncing for 50 frames at 120 Hz.
+fn record(path: &Path, plate: &Plate) {
+    record_spheres(path, plate, &RADII, 50, 1.0 / 120.0);
 }
 
 /// Runs `rerun rrd verify` on `path` and fails with its output unless it accepts the file.
@@ -169,5 +178,76 @@ fn bad_input_is_rejected() {
     assert!(Recorder::create(&path, &dish_too_deep, &RADII, 0.42).is_err());
     assert!(Recorder::create(&path, &flat_plate(), &[0.0], 0.42).is_err());
     assert!(listing(&dir).is_empty());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn entity_paths_do_not_depend_on_the_sphere_count() {
+    let dir = temp_dir("paths");
+    let mut paths = Vec::new();
+    for n in [3, 200] {
+        let radii: Vec<f64> = (0..n).map(|i| 0.004 + 1e-5 * i as f64).collect();
+        let path = dir.join(format!("n{n}.rrd"));
+        record_spheres(&path, &flat_plate(), &radii, 30, 1.0 / 120.0);
+        paths.push(RecordingFile::read(&path).expect("decoded").entity_paths());
+    }
+    assert_eq!(paths[0], paths[1], "3 spheres against 200");
+    let expected = [
+        "/__properties",
+        "/plots/gap/1",
+        "/plots/height",
+        "/plots/impact_energy",
+        "/plots/pressure/1",
+        "/top/plate",
+        "/top/spheres",
+        "/top/tracks",
+        "/world",
+        "/world/plate",
+        "/world/plate/rim",
+        "/world/spheres",
+    ];
+    let found: Vec<&str> = paths[0].iter().map(String::as_str).collect();
+    assert_eq!(found, expected);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn trail_at_t_holds_the_positions_of_the_last_0_42_s_only() {
+    let dir = temp_dir("trail");
+    let path = dir.join("run.rrd");
+    // 100 Hz, so that t - 0.42 s falls exactly on a frame at t = 1 s (frame 58 is left out).
+    let dt = 0.01;
+    let frames = 150;
+    record_spheres(&path, &flat_plate(), &RADII, frames, dt);
+    let file = RecordingFile::read(&path).expect("decoded");
+    assert!(file.trail("top/spheres").is_none(), "spheres are drawn at the cursor only");
+    assert!(file.trail("top/video").is_some(), "filmed tracks get the trail too");
+    for t in [1.0, 1.234, 0.2, 1.49] {
+        let shown = file.trail_at("top/tracks", t);
+        // The frames in (t - 0.42, t], counted on the frame index.
+        let expected: Vec<usize> = (0..frames)
+            .filter(|&k| {
+                let tk = k as f64 * dt;
+                tk > t - 0.42 + 1e-12 && tk <= t + 1e-12
+            })
+            .collect();
+        assert_eq!(
+            shown.len(),
+            expected.len(),
+            "frames shown at t = {t}: {:?}",
+            shown.iter().map(|r| r.0).collect::<Vec<f64>>()
+        );
+        for ((time, points), k) in shown.iter().zip(&expected) {
+            let tk = *k as f64 * dt;
+            assert!((time - tk).abs() < 1e-9, "frame {k} at {time} s");
+            assert_eq!(points.len(), RADII.len(), "one point per sphere");
+            for (id, p) in points.iter().enumerate() {
+                let c = centre(id, RADII[id], tk);
+                // Top-down: (x, -y), as f32.
+                assert!((p[0] as f64 - c[0]).abs() < 1e-6 && (p[1] as f64 + c[1]).abs() < 1e-6);
+            }
+        }
+    }
+    assert_eq!(file.trail_at("top/tracks", 1.0).len(), 42);
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,18 +1,25 @@
 //! Rerun recordings (`.rrd`) of whole many-sphere runs, on a `sim_time` timeline [s].
 //!
-//! Entities, with lengths in metres and z up (the plate surface is z = 0 at its centre):
+//! A recording grows with spheres x frames and its entity paths do not grow with the sphere
+//! count: every frame logs the spheres' positions once per view as one batch (instance index =
+//! sphere id), and what does not change (colours, radii, labels, the plate) is logged once,
+//! statically. Trails are not re-sent: the default blueprint shows the last 0.42 s of the
+//! positions logged at `top/tracks` (a visible time range), as in Fig. 1a. Entities, with
+//! lengths in metres and z up (the plate surface is z = 0 at its centre):
 //!
 //! - `world/plate` (static): a thin box under a flat plate, or a grid of a dish's spherical cap;
 //!   `world/plate/rim` (static) the rim wall's outline. Reddish on a hot plate, grey on a cold one.
-//! - `world/spheres`: every sphere's centre, with its radius and colour.
-//! - `world/tracks/{id}`: each sphere's trail over the last `trail_seconds`.
-//! - `top/plate` (static), `top/tracks` and `top/spheres`: the same seen from above, for a 2-D
-//!   view. A 2-D view's y axis points down, so these hold (x, -y): the view then shows the plate
-//!   as from above, with x to the right and y up, like the 3-D view from the top.
-//! - `plots/height/{id}`: height of each sphere's bottom above z = 0 (centre z - radius) [m].
-//! - `plots/impact_energy/{id}`: kinetic energy change of each impact [μJ], at its start.
-//! - `plots/gap/{id}` [μm] and `plots/pressure/{id}` [kPa]: chain detail of a sphere.
+//! - `world/spheres`: every sphere's centre, with its radius, colour and label (static).
+//! - `top/plate` (static), `top/spheres` and `top/tracks`: the same seen from above, for a 2-D
+//!   view (its y axis points down, so these hold (x, -y)); `top/tracks` is drawn small and, in
+//!   the default blueprint, over the last `trail_seconds`.
+//! - `top/video` (optional): filmed tracks, white, on the same time axis and trail.
+//! - `plots/height`: the height of the bottom above z = 0 of spheres 0 to 9, one series each.
+//! - `plots/impact_energy`: the kinetic energy change of every impact [μJ], at its start, in
+//!   its sphere's colour.
+//! - `plots/gap/{id}` [μm] and `plots/pressure/{id}` [kPa]: chain detail of the traced spheres.
 //!
+//! The default blueprint (3-D view, top-down view with trails, plots) travels in the same file.
 //! The file is written to a temporary path beside the target (named as [`crate::files`] names
 //! its temporary files) and renamed in [`Recorder::finish`], so a file at the target path is
 //! always complete; a recorder dropped without `finish` removes its temporary file. A
@@ -26,8 +33,10 @@ use rerun::{
     RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, SeriesPoints, TimeColumn,
     ViewCoordinates,
 };
-use std::collections::VecDeque;
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+
+pub mod inspect;
 
 /// Name of the recording's timeline [s].
 pub const TIMELINE: &str = "sim_time";
@@ -57,8 +66,14 @@ const DISH_GRID_LINES: usize = 12;
 const DISH_SEGMENTS: usize = 48;
 /// Vertical lines of a dish's rim wall.
 const RIM_POSTS: usize = 16;
-/// Width of trails and plate lines on screen [UI points].
+/// Width of plate lines on screen [UI points].
 const LINE_RADIUS: f32 = 1.0;
+/// Radius of a trail's dots on screen [UI points].
+const TRAIL_RADIUS: f32 = 1.5;
+/// Spheres whose height is plotted (ids 0 to this less one).
+pub const HEIGHT_PLOTTED: usize = 10;
+/// Impacts buffered before they are sent as one chunk.
+const IMPACT_BATCH: usize = 4096;
 
 /// Records a run to an `.rrd` file; see the module docs for what goes where.
 pub struct Recorder {
@@ -72,8 +87,14 @@ pub struct Recorder {
     radii: Vec<f64>,
     /// How long a trail reaches back [s].
     trail_seconds: f64,
-    /// Each sphere's recent (t [s], centre [m]), oldest first.
-    trails: Vec<VecDeque<(f64, [f32; 3])>>,
+    /// Frame buffers, reused.
+    positions: Vec<[f32; 3]>,
+    top: Vec<[f32; 2]>,
+    heights: Vec<f64>,
+    /// Impacts not yet sent: (t [s], energy change [μJ], colour).
+    impacts: Vec<(f64, f64, Color)>,
+    /// Traced spheres whose plot styles are logged.
+    traced: BTreeSet<usize>,
 }
 
 impl std::fmt::Debug for Recorder {
@@ -163,9 +184,15 @@ impl Recorder {
             path: path.to_path_buf(),
             radii: radii.to_vec(),
             trail_seconds,
-            trails: vec![VecDeque::new(); radii.len()],
+            positions: Vec::with_capacity(radii.len()),
+            top: Vec::with_capacity(radii.len()),
+            heights: Vec::with_capacity(HEIGHT_PLOTTED),
+            impacts: Vec::new(),
+            traced: BTreeSet::new(),
         };
         recorder.log_statics(plate)?;
+        let sent = blueprint::send(recorder.stream(), trail_seconds);
+        recorder.check(sent)?;
         Ok(recorder)
     }
 
@@ -239,31 +266,58 @@ impl Recorder {
                     .with_radii([line]),
             ),
         )?;
-        for id in 0..self.radii.len() {
-            let name = format!("sphere {id}");
-            let c = color(id);
-            let lines = |unit: &str| {
-                SeriesLines::new()
-                    .with_colors([c])
-                    .with_names([format!("{name} [{unit}]")])
-            };
-            self.check(rec.log_static(format!("plots/height/{id}"), &lines("m")))?;
-            self.check(rec.log_static(format!("plots/gap/{id}"), &lines("μm")))?;
-            self.check(rec.log_static(format!("plots/pressure/{id}"), &lines("kPa")))?;
-            self.check(
-                rec.log_static(
-                    format!("plots/impact_energy/{id}"),
-                    &SeriesPoints::new()
-                        .with_colors([c])
-                        .with_names([format!("{name} [μJ]")]),
-                ),
-            )?;
-        }
+        let n = self.radii.len();
+        let colors: Vec<Color> = (0..n).map(color).collect();
+        let radii: Vec<f32> = self.radii.iter().map(|r| *r as f32).collect();
+        let labels: Vec<String> = (0..n).map(|id| format!("sphere {id}")).collect();
+        self.check(
+            rec.log_static(
+                "world/spheres",
+                &Points3D::update_fields()
+                    .with_radii(radii.iter().copied())
+                    .with_colors(colors.iter().copied())
+                    .with_labels(labels.iter().cloned())
+                    .with_show_labels(false),
+            ),
+        )?;
+        self.check(
+            rec.log_static(
+                "top/spheres",
+                &Points2D::update_fields()
+                    .with_radii(radii.iter().copied())
+                    .with_colors(colors.iter().copied())
+                    .with_labels(labels.iter().cloned())
+                    .with_show_labels(false),
+            ),
+        )?;
+        self.check(
+            rec.log_static(
+                "top/tracks",
+                &Points2D::update_fields()
+                    .with_radii([Radius::new_ui_points(TRAIL_RADIUS)])
+                    .with_colors(colors.iter().copied()),
+            ),
+        )?;
+        let plotted = n.min(HEIGHT_PLOTTED);
+        self.check(
+            rec.log_static(
+                "plots/height",
+                &SeriesLines::new()
+                    .with_colors(colors[..plotted].iter().copied())
+                    .with_names(labels[..plotted].iter().map(|l| format!("{l} [m]"))),
+            ),
+        )?;
+        self.check(
+            rec.log_static(
+                "plots/impact_energy",
+                &SeriesPoints::new().with_names(["impact energy [μJ]"]),
+            ),
+        )?;
         Ok(())
     }
 
     /// One frame at time `t` [s]: every sphere's centre [m] (z up; the plate surface is z = 0
-    /// at the centre), one per radius given to [`Recorder::create`].
+    /// at the centre), one per radius given to [`Recorder::create`], as one batch per view.
     pub fn frame(&mut self, t: f64, centres: &[[f64; 3]]) -> Result<()> {
         if centres.len() != self.radii.len() {
             return Err(Error::invalid(
@@ -275,72 +329,46 @@ impl Recorder {
         if !t.is_finite() {
             return Err(Error::invalid("frame time", t, "finite"));
         }
-        let since = t - self.trail_seconds;
-        for (trail, c) in self.trails.iter_mut().zip(centres) {
-            trail.push_back((t, c.map(|v| v as f32)));
-            while trail.front().is_some_and(|(s, _)| *s < since) {
-                trail.pop_front();
-            }
-        }
-
+        self.positions.clear();
+        self.positions
+            .extend(centres.iter().map(|c| c.map(|v| v as f32)));
+        self.top.clear();
+        self.top
+            .extend(self.positions.iter().map(|p| [p[0], -p[1]]));
+        self.heights.clear();
+        self.heights.extend(
+            centres
+                .iter()
+                .zip(&self.radii)
+                .take(HEIGHT_PLOTTED)
+                .map(|(c, r)| c[2] - r),
+        );
         let rec = self.stream();
         rec.set_duration_secs(TIMELINE, t);
-        let positions: Vec<[f32; 3]> = centres.iter().map(|c| c.map(|v| v as f32)).collect();
-        let radii: Vec<f32> = self.radii.iter().map(|r| *r as f32).collect();
-        let colors: Vec<Color> = (0..self.radii.len()).map(color).collect();
-        let labels: Vec<String> = (0..self.radii.len())
-            .map(|id| format!("sphere {id}"))
-            .collect();
-        self.check(
-            rec.log(
+        let logged = rec
+            .log(
                 "world/spheres",
-                &Points3D::new(positions.iter().copied())
-                    .with_radii(radii.iter().copied())
-                    .with_colors(colors.iter().copied())
-                    .with_labels(labels.iter().cloned())
-                    .with_show_labels(false),
-            ),
-        )?;
-        let line = Radius::new_ui_points(LINE_RADIUS);
-        for (id, trail) in self.trails.iter().enumerate() {
-            let strip: Vec<[f32; 3]> = trail.iter().map(|(_, p)| *p).collect();
-            self.check(
+                &Points3D::update_fields().with_positions(self.positions.iter().copied()),
+            )
+            .and_then(|()| {
                 rec.log(
-                    format!("world/tracks/{id}"),
-                    &LineStrips3D::new([strip])
-                        .with_colors([colors[id]])
-                        .with_radii([line]),
-                ),
-            )?;
-        }
-        let top = |p: &[f32; 3]| [p[0], -p[1]];
-        let strips: Vec<Vec<[f32; 2]>> = self
-            .trails
-            .iter()
-            .map(|trail| trail.iter().map(|(_, p)| top(p)).collect())
-            .collect();
-        self.check(
-            rec.log(
-                "top/tracks",
-                &LineStrips2D::new(strips)
-                    .with_colors(colors.iter().copied())
-                    .with_radii([line]),
-            ),
-        )?;
-        self.check(
-            rec.log(
-                "top/spheres",
-                &Points2D::new(positions.iter().map(top))
-                    .with_radii(radii.iter().copied())
-                    .with_colors(colors.iter().copied())
-                    .with_labels(labels)
-                    .with_show_labels(false),
-            ),
-        )?;
-        for (id, (c, r)) in centres.iter().zip(&self.radii).enumerate() {
-            self.check(rec.log(format!("plots/height/{id}"), &Scalars::new([c[2] - r])))?;
-        }
-        Ok(())
+                    "top/spheres",
+                    &Points2D::update_fields().with_positions(self.top.iter().copied()),
+                )
+            })
+            .and_then(|()| {
+                rec.log(
+                    "top/tracks",
+                    &Points2D::update_fields().with_positions(self.top.iter().copied()),
+                )
+            })
+            .and_then(|()| {
+                rec.log(
+                    "plots/height",
+                    &Scalars::new(self.heights.iter().copied()),
+                )
+            });
+        self.check(logged)
     }
 
     /// Filmed tracks (positions in metres on the plate, frames at their frame interval), shown
@@ -383,18 +411,36 @@ impl Recorder {
     }
 
     /// One impact of sphere `id` starting at `t` [s] with its kinetic energy change [J]
-    /// (positive when injected), as a point of `plots/impact_energy/{id}` [μJ].
+    /// (positive when injected), as a point of `plots/impact_energy` [μJ] in the sphere's
+    /// colour (sent in batches).
     pub fn impact(&mut self, t: f64, id: usize, energy_change: f64) -> Result<()> {
         self.check_id(id)?;
         if !t.is_finite() {
             return Err(Error::invalid("impact time", t, "finite"));
         }
+        self.impacts.push((t, energy_change * 1e6, color(id)));
+        if self.impacts.len() >= IMPACT_BATCH {
+            self.send_impacts()?;
+        }
+        Ok(())
+    }
+
+    /// Sends the buffered impacts as one chunk.
+    fn send_impacts(&mut self) -> Result<()> {
+        if self.impacts.is_empty() {
+            return Ok(());
+        }
+        let impacts = std::mem::take(&mut self.impacts);
         let rec = self.stream();
-        rec.set_duration_secs(TIMELINE, t);
-        self.check(rec.log(
-            format!("plots/impact_energy/{id}"),
-            &Scalars::new([energy_change * 1e6]),
-        ))
+        let times = TimeColumn::new_duration_secs(TIMELINE, impacts.iter().map(|i| i.0));
+        let values = self.check(Scalars::new(impacts.iter().map(|i| i.1)).columns_of_unit_batches())?;
+        let colours = self.check(
+            SeriesPoints::update_fields()
+                .with_colors(impacts.iter().map(|i| i.2))
+                .columns_of_unit_batches(),
+        )?;
+        let sent = rec.send_columns("plots/impact_energy", [times], values.chain(colours));
+        self.check(sent)
     }
 
     /// Chain detail of sphere `id`: (t [s], gap [m], pressure [Pa]) samples, as
@@ -405,6 +451,19 @@ impl Recorder {
         let samples: Vec<&(f64, f64, f64)> = samples.iter().filter(|s| s.0.is_finite()).collect();
         if samples.is_empty() {
             return Ok(());
+        }
+        if self.traced.insert(id) {
+            let name = format!("sphere {id}");
+            let lines = |unit: &str| {
+                SeriesLines::new()
+                    .with_colors([color(id)])
+                    .with_names([format!("{name} [{unit}]")])
+            };
+            let rec = self.stream();
+            let styled = rec
+                .log_static(format!("plots/gap/{id}"), &lines("μm"))
+                .and_then(|()| rec.log_static(format!("plots/pressure/{id}"), &lines("kPa")));
+            self.check(styled)?;
         }
         let rec = self.stream();
         let times = || TimeColumn::new_duration_secs(TIMELINE, samples.iter().map(|s| s.0));
@@ -439,6 +498,7 @@ impl Recorder {
     /// Flushes and closes the recording and moves it to its path; the file is complete
     /// afterwards.
     pub fn finish(mut self) -> Result<()> {
+        self.send_impacts()?;
         let stream = self.stream.take().expect("the stream is open until finish");
         let flushed = stream.flush_blocking();
         // Dropping the sink writes the footer; dropping the last handle joins the writer.
@@ -551,6 +611,143 @@ fn rim(plate: &Plate) -> Vec<Vec<[f32; 3]>> {
     }
     strips.push(top);
     strips
+}
+
+/// The default blueprint, built by hand: rerun's typed blueprint API (0.36) has no visible time
+/// range for spatial views, and the trails need one per entity. It writes what the API writes
+/// (views, containers, viewport in a blueprint store at `blueprint` = 0), plus the ranges at the
+/// paths the viewer reads them from.
+mod blueprint {
+    use super::TIMELINE;
+    use rerun::blueprint::components::ContainerKind;
+    use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary, VisibleTimeRange};
+    use rerun::external::re_log_types::BlueprintActivationCommand;
+    use rerun::external::re_sdk_types::blueprint::archetypes::{
+        ContainerBlueprint, ViewBlueprint, ViewContents, ViewportBlueprint, VisibleTimeRanges,
+    };
+    use rerun::external::uuid::Uuid;
+    use rerun::{EntityPath, RecordingStream, RecordingStreamBuilder, RecordingStreamResult};
+
+    /// Fixed ids, so every file carries the same layout.
+    pub const VIEW_3D: Uuid = Uuid::from_u128(0x1eaf_0000_0000_0000_0000_0000_0000_0001);
+    pub const VIEW_TOP: Uuid = Uuid::from_u128(0x1eaf_0000_0000_0000_0000_0000_0000_0002);
+    const VIEW_HEIGHT: Uuid = Uuid::from_u128(0x1eaf_0000_0000_0000_0000_0000_0000_0003);
+    const VIEW_IMPACTS: Uuid = Uuid::from_u128(0x1eaf_0000_0000_0000_0000_0000_0000_0004);
+    const VIEW_GAP: Uuid = Uuid::from_u128(0x1eaf_0000_0000_0000_0000_0000_0000_0005);
+    const VIEW_PRESSURE: Uuid = Uuid::from_u128(0x1eaf_0000_0000_0000_0000_0000_0000_0006);
+    const ROOT: Uuid = Uuid::from_u128(0x1eaf_0000_0000_0000_0000_0000_0000_0010);
+    const RIGHT: Uuid = Uuid::from_u128(0x1eaf_0000_0000_0000_0000_0000_0000_0011);
+    const PLOTS: Uuid = Uuid::from_u128(0x1eaf_0000_0000_0000_0000_0000_0000_0012);
+
+    /// Entities of the top-down view drawn over a trail rather than at the cursor.
+    pub const TRAILED: [&str; 2] = ["top/tracks", "top/video"];
+
+    /// The last `seconds` up to and including the time cursor. The start is one nanosecond
+    /// inside, so a frame exactly `seconds` before the cursor is not shown: (t - s, t].
+    pub fn trail(seconds: f64) -> VisibleTimeRanges {
+        let reach = (seconds * 1e9).round() as i64;
+        VisibleTimeRanges::new([VisibleTimeRange {
+            timeline: TIMELINE.into(),
+            range: TimeRange {
+                start: TimeRangeBoundary::CursorRelative(TimeInt(-(reach - 1).max(0))),
+                end: TimeRangeBoundary::AT_CURSOR,
+            },
+        }])
+    }
+
+    fn view(
+        bp: &RecordingStream,
+        id: Uuid,
+        class: &str,
+        name: &str,
+        origin: &str,
+    ) -> RecordingStreamResult<()> {
+        bp.log(
+            format!("view/{id}/ViewContents"),
+            &ViewContents::new(["$origin/**"]),
+        )?;
+        bp.log(
+            format!("view/{id}"),
+            &ViewBlueprint::new(class)
+                .with_display_name(name)
+                .with_space_origin(origin),
+        )
+    }
+
+    /// Sends the default blueprint into `rec` (so into its file): the 3-D view on the left, on
+    /// the right the top-down view with trails over tabs of plots.
+    pub fn send(rec: &RecordingStream, trail_seconds: f64) -> RecordingStreamResult<()> {
+        let (bp, storage) = RecordingStreamBuilder::new("leidenfrost")
+            .send_properties(false)
+            .blueprint()
+            .memory()?;
+        // The viewer identifies blueprint data by this timeline.
+        bp.set_time_sequence("blueprint", 0);
+
+        view(&bp, VIEW_3D, "3D", "3-D", "world")?;
+        view(
+            &bp,
+            VIEW_TOP,
+            "2D",
+            &format!("top (tracks: last {trail_seconds} s)"),
+            "top",
+        )?;
+        view(&bp, VIEW_HEIGHT, "TimeSeries", "height [m]", "plots/height")?;
+        view(
+            &bp,
+            VIEW_IMPACTS,
+            "TimeSeries",
+            "impact energy [μJ]",
+            "plots/impact_energy",
+        )?;
+        view(&bp, VIEW_GAP, "TimeSeries", "chain gap [μm]", "plots/gap")?;
+        view(
+            &bp,
+            VIEW_PRESSURE,
+            "TimeSeries",
+            "chain pressure [kPa]",
+            "plots/pressure",
+        )?;
+        for entity in TRAILED {
+            bp.log(
+                ViewContents::blueprint_base_visualizer_path_for_entity(
+                    VIEW_TOP,
+                    &EntityPath::from(entity),
+                ),
+                &trail(trail_seconds),
+            )?;
+        }
+
+        bp.log(
+            format!("container/{PLOTS}"),
+            &ContainerBlueprint::new(ContainerKind::Tabs).with_contents(
+                [VIEW_HEIGHT, VIEW_IMPACTS, VIEW_GAP, VIEW_PRESSURE].map(|v| format!("view/{v}")),
+            ),
+        )?;
+        bp.log(
+            format!("container/{RIGHT}"),
+            &ContainerBlueprint::new(ContainerKind::Vertical)
+                .with_contents([format!("view/{VIEW_TOP}"), format!("container/{PLOTS}")])
+                .with_row_shares([3.0f32, 2.0]),
+        )?;
+        bp.log(
+            format!("container/{ROOT}"),
+            &ContainerBlueprint::new(ContainerKind::Horizontal)
+                .with_contents([format!("view/{VIEW_3D}"), format!("container/{RIGHT}")])
+                .with_col_shares([1.0f32, 1.0]),
+        )?;
+        bp.log(
+            "viewport",
+            &ViewportBlueprint::new().with_root_container(ROOT),
+        )?;
+
+        let msgs = storage.take();
+        let id = storage
+            .store_id()
+            .expect("a memory blueprint stream is enabled");
+        rec.send_blueprint(msgs, BlueprintActivationCommand::make_default(id));
+        Ok(())
+    }
 }
 
 #[cfg(test)]
