@@ -5,7 +5,8 @@
 //! [--rrd]`
 //!
 //! The crowd is `crowd.toml`'s density (500 spheres on a square of half-side 0.6 m) at N spheres:
-//! half-side 0.6 sqrt(N / 500) m, a 3 cm rim, bottoms 1-4 cm up. It prints one Markdown row: wall
+//! half-side 0.6 sqrt(N / 500) m, a 10 cm rim (above the bounces: the count stays), bottoms 1-4 cm
+//! up. It prints one Markdown row: wall
 //! time per simulated second of the bare rapier world (the same spheres, plate, rim and step, rapier
 //! resolving every contact), of the world at the fidelity asked for (with the rerun recording if
 //! `--rrd`, written to the system's temporary folder), their ratio, and the process's peak
@@ -43,7 +44,7 @@ fn main() -> leidenfrost::Result<()> {
     let record = args.iter().any(|a| a == "--rrd");
     let half = 0.6 * (n as f64 / 500.0).sqrt();
     let text = format!(
-        "duration = {duration}\nseed = 1\n[plate]\nradius = {half}\nrim_height = 0.03\n\
+        "duration = {duration}\nseed = 1\n[plate]\nradius = {half}\nrim_height = 0.1\n\
          [spawn]\ncount = {n}\nregion = [{lo}, {hi}, {lo}, {hi}]\ndrop_height = [0.01, 0.04]\n",
         lo = -half + 0.05,
         hi = half - 0.05

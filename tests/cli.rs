@@ -440,3 +440,48 @@ fn ctrl_c_ends_the_run_with_a_complete_recording() {
         String::from_utf8_lossy(&verify.stderr)
     );
 }
+
+#[test]
+fn streamed_tables_are_the_tables_of_the_whole_run() {
+    use leidenfrost::output::table::write_csv;
+    use leidenfrost::world::scene::load_scene;
+    use leidenfrost::world::sim::{RunOptions, run_collected};
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
+    let (tracks, impacts) = (temp("streamed-tracks.csv"), temp("streamed-impacts.csv"));
+    let out = run(&[
+        "run",
+        scene,
+        "--no-scene-outputs",
+        "--duration",
+        "2",
+        "--tracks",
+        tracks.to_str().unwrap(),
+        "--impacts",
+        impacts.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let whole = run_collected(
+        &load_scene(std::path::Path::new(scene)).unwrap(),
+        &RunOptions {
+            duration: Some(2.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(whole.impacts.len() > 20 && whole.tracks.len() > 1000);
+    let (t_ref, i_ref) = (temp("whole-tracks.csv"), temp("whole-impacts.csv"));
+    write_csv(&t_ref, &whole.tracks).unwrap();
+    write_csv(&i_ref, &whole.impacts).unwrap();
+    for (a, b) in [(&tracks, &t_ref), (&impacts, &i_ref)] {
+        assert!(
+            std::fs::read(a).unwrap() == std::fs::read(b).unwrap(),
+            "{} differs from {}",
+            a.display(),
+            b.display()
+        );
+    }
+}

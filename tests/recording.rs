@@ -220,8 +220,14 @@ fn trail_at_t_holds_the_positions_of_the_last_0_42_s_only() {
     let frames = 150;
     record_spheres(&path, &flat_plate(), &RADII, frames, dt);
     let file = RecordingFile::read(&path).expect("decoded");
-    assert!(file.trail("top/spheres").is_none(), "spheres are drawn at the cursor only");
-    assert!(file.trail("top/video").is_some(), "filmed tracks get the trail too");
+    assert!(
+        file.trail("top/spheres").is_none(),
+        "spheres are drawn at the cursor only"
+    );
+    assert!(
+        file.trail("top/video").is_some(),
+        "filmed tracks get the trail too"
+    );
     for t in [1.0, 1.234, 0.2, 1.49] {
         let shown = file.trail_at("top/tracks", t);
         // The frames in (t - 0.42, t], counted on the frame index.

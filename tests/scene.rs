@@ -9,12 +9,13 @@ use leidenfrost::world::scene::{
 };
 use std::path::Path;
 
-const BUNDLED: [&str; 5] = [
+const BUNDLED: [&str; 6] = [
     concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml"),
     concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1d_cold.toml"),
     concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1e_hot.toml"),
     concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1f_climb.toml"),
     concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/crowd.toml"),
+    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/lifetime.toml"),
 ];
 
 fn load(name: &str) -> Scene {
@@ -55,6 +56,17 @@ fn centre_distance(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 #[test]
 fn every_bundled_scene_loads() {
+    // Every scene in the folder is listed here.
+    let mut in_folder: Vec<String> =
+        std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes"))
+            .unwrap()
+            .map(|e| e.unwrap().path().to_string_lossy().into_owned())
+            .filter(|p| p.ends_with(".toml"))
+            .collect();
+    in_folder.sort();
+    let mut listed: Vec<String> = BUNDLED.iter().map(|p| p.to_string()).collect();
+    listed.sort();
+    assert_eq!(in_folder, listed);
     for path in BUNDLED {
         let scene = load_scene(Path::new(path)).unwrap_or_else(|e| panic!("{path}: {e}"));
         assert!(scene.sphere_count() >= 1, "{path}");
@@ -64,6 +76,18 @@ fn every_bundled_scene_loads() {
             "{path}"
         );
     }
+}
+
+#[test]
+fn the_lifetime_scene_ages_its_spheres_as_it_says() {
+    let s = load("lifetime.toml");
+    let a = s.ageing.expect("[ageing]");
+    assert_eq!(a.mass_loss, leidenfrost::bounce::PAPER_MASS_LOSS);
+    assert_eq!(a.fracture_mean_impacts, Some(1000.0));
+    assert_eq!((s.sphere_count(), s.duration), (30, 600.0));
+    assert!(s.plate.hot && s.plate.rim_height >= 0.1);
+    assert_eq!(s.map_masses().len(), 5);
+    assert!(s.output.deaths.is_some() && s.output.survival_plot.is_some());
 }
 
 #[test]
@@ -112,7 +136,7 @@ fn bundled_scenes_say_what_they_describe() {
     let c = load("crowd.toml");
     assert_eq!(c.fidelity, Fidelity::Map);
     assert_eq!(c.plate.radius, 0.6);
-    assert_eq!(c.plate.rim_height, 0.03);
+    assert_eq!(c.plate.rim_height, 0.1);
     assert_eq!(c.duration, 5.0);
     let spawn = c.spawn.unwrap();
     assert_eq!(spawn.count, 500);

@@ -53,7 +53,7 @@ pub struct BounceArgs {
     seed: u64,
     /// Boil off this mass per hot impact [kg]; the flag alone means the paper's 1.5e-7 kg.
     /// Diameter follows at constant density, kappa as d^2 (constant sound speed).
-    #[arg(long, num_args = 0..=1, default_missing_value = "1.5e-7")]
+    #[arg(long, num_args = 0..=1, default_missing_value = leidenfrost::bounce::PAPER_MASS_LOSS_ARG)]
     mass_loss: Option<f64>,
     #[command(flatten)]
     model: ModelArgs,

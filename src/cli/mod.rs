@@ -53,6 +53,9 @@ pub enum Command {
     Render(tracks::RenderArgs),
     /// Fit the lateral kicks (kicks.fraction, kicks.retention) to filmed tracks.
     CalibrateKicks(tracks::CalibrateKicksArgs),
+    /// Check a scene's response maps against the live chain where interpolation errs most:
+    /// midway between tabulated speeds, and between tabulated masses for ageing spheres.
+    MapError(run::MapErrorArgs),
 }
 
 /// Runs the parsed command; `m` holds the subcommand's matches (to tell given flags from
@@ -71,6 +74,7 @@ pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
         Command::Tracks(a) => tracks::tracks(a),
         Command::Render(a) => tracks::render(a),
         Command::CalibrateKicks(a) => tracks::calibrate_kicks(a),
+        Command::MapError(a) => run::map_error(a),
     }
 }
 

@@ -8,11 +8,15 @@ use leidenfrost::error::{Result, check_count};
 use leidenfrost::output::camera::{FrameSampler, FrameSink, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::plot;
+use leidenfrost::output::plot::world::Trails;
 use leidenfrost::output::recording::Recorder;
+use leidenfrost::output::table::CsvStream;
 use leidenfrost::world::response::MapSource;
 use leidenfrost::world::scene::{self, Fidelity};
-use leidenfrost::world::sim::{self, Collector, MAX_THREADS, RunOptions};
-use std::path::{Path, PathBuf};
+use leidenfrost::world::sim::{
+    self, DeathRow, ImpactRow, MAX_THREADS, Observer, RunOptions, TrackRow,
+};
+use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct RunArgs {
@@ -51,6 +55,13 @@ pub struct RunArgs {
     /// Draw the top-down tracks of the last 0.42 s (Fig. 1a) to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Write the spheres that stopped bouncing (t, id, cause, impacts, mass; causes
+    /// `fracture`, `boiled_away` and `lost`) as CSV.
+    #[arg(long)]
+    deaths: Option<PathBuf>,
+    /// Draw the number of spheres still bouncing against time (Fig. 1b) to this PNG.
+    #[arg(long)]
+    survival_plot: Option<PathBuf>,
     /// Worker threads for the contacts (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
@@ -64,6 +75,16 @@ pub struct RunArgs {
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// When each sphere stopped bouncing [s], for the survival figure.
+struct StopTimes(Vec<f64>);
+
+impl Observer for StopTimes {
+    fn death(&mut self, row: &DeathRow) -> Result<()> {
+        self.0.push(row.t);
+        Ok(())
+    }
 }
 
 /// Trail shown behind each sphere in the recording and the tracks figure [s] (Fig. 1a).
@@ -115,6 +136,11 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     let tracks_path = a.tracks.clone().or_else(|| from_scene(&sc.output.tracks));
     let impacts_path = a.impacts.clone().or_else(|| from_scene(&sc.output.impacts));
     let plot_path = a.plot.clone().or_else(|| from_scene(&sc.output.plot));
+    let deaths_path = a.deaths.clone().or_else(|| from_scene(&sc.output.deaths));
+    let survival_path = a
+        .survival_plot
+        .clone()
+        .or_else(|| from_scene(&sc.output.survival_plot));
     let threads = a.threads.unwrap_or(0);
     check_count("--threads", threads as u64, 0, MAX_THREADS)?;
     let mut out =
@@ -124,11 +150,20 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         ("--tracks", "output.tracks", &tracks_path),
         ("--impacts", "output.impacts", &impacts_path),
         ("--plot", "output.plot", &plot_path),
+        ("--deaths", "output.deaths", &deaths_path),
+        ("--survival-plot", "output.survival_plot", &survival_path),
     ] {
         if let Some(p) = p {
-            let given = [&a.rrd, &a.tracks, &a.impacts, &a.plot]
-                .iter()
-                .any(|g| g.as_deref() == Some(p.as_path()));
+            let given = [
+                &a.rrd,
+                &a.tracks,
+                &a.impacts,
+                &a.plot,
+                &a.deaths,
+                &a.survival_plot,
+            ]
+            .iter()
+            .any(|g| g.as_deref() == Some(p.as_path()));
             out.check(if given { flag } else { key }, p)?;
         }
     }
@@ -176,15 +211,61 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         threads,
         cache_dir: Some(a.cache_dir.clone().unwrap_or_else(default_cache_dir)),
     };
-    let mut collector = Collector::default();
-    let summary = match (recorder.as_mut(), trackpy.as_mut()) {
-        (Some(rec), Some(tp)) => sim::run(&sc, &opts, &mut (&mut collector, (rec, tp))),
-        (Some(rec), None) => sim::run(&sc, &opts, &mut (&mut collector, rec)),
-        (None, Some(tp)) => sim::run(&sc, &opts, &mut (&mut collector, tp)),
-        (None, None) => sim::run(&sc, &opts, &mut collector),
+    // Tables are written as the run goes; the figure keeps only the last trail.
+    let mut track_table = match (&tracks_path, a.tracks_format) {
+        (Some(path), TracksFormat::Native) => {
+            Some(CsvStream::<TrackRow>::create(&out.reserve(path))?)
+        }
+        _ => None,
+    };
+    let mut impact_table = match &impacts_path {
+        Some(path) => Some(CsvStream::<ImpactRow>::create(&out.reserve(path))?),
+        None => None,
+    };
+    let mut trails = plot_path.as_ref().map(|_| Trails::new(n, TRAIL_SECONDS));
+    let mut death_table = match &deaths_path {
+        Some(path) => Some(CsvStream::<DeathRow>::create(&out.reserve(path))?),
+        None => None,
+    };
+    // At most one per sphere.
+    let mut stops = survival_path.as_ref().map(|_| StopTimes(Vec::new()));
+    let summary = {
+        let mut observers: Vec<&mut dyn Observer> = Vec::new();
+        if let Some(rec) = recorder.as_mut() {
+            observers.push(rec);
+        }
+        if let Some(tp) = trackpy.as_mut() {
+            observers.push(tp);
+        }
+        if let Some(t) = track_table.as_mut() {
+            observers.push(t);
+        }
+        if let Some(t) = impact_table.as_mut() {
+            observers.push(t);
+        }
+        if let Some(t) = trails.as_mut() {
+            observers.push(t);
+        }
+        if let Some(t) = death_table.as_mut() {
+            observers.push(t);
+        }
+        if let Some(t) = stops.as_mut() {
+            observers.push(t);
+        }
+        sim::run(&sc, &opts, &mut observers)
     };
     if let Some(tp) = trackpy.as_mut() {
         tp.sink.finish()?;
+    }
+    for table in [
+        track_table.as_mut().map(|t| t.finish()),
+        impact_table.as_mut().map(|t| t.finish()),
+        death_table.as_mut().map(|t| t.finish()),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        table?;
     }
     // Close the recording whatever happened, so it is complete up to where the run got.
     let closed = recorder.map(Recorder::finish);
@@ -195,14 +276,18 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     if let Some(c) = closed {
         c?;
     }
-    if let (Some(path), TracksFormat::Native) = (&tracks_path, a.tracks_format) {
-        out.csv(path, &collector.tracks)?;
+    if let (Some(path), Some(trails)) = (&plot_path, &trails) {
+        let title = format!(
+            "tracks of the last {TRAIL_SECONDS} s (t = {:.2} s)",
+            s.duration
+        );
+        let per = trails.ending_at(s.duration);
+        out.write(path, |tmp| plot::tracks(tmp, &per, &sc.plate, &title))?;
     }
-    if let Some(path) = &impacts_path {
-        out.csv(path, &collector.impacts)?;
-    }
-    if let Some(path) = &plot_path {
-        write_tracks_plot(&mut out, path, &collector, &sc, n, s.duration)?;
+    if let (Some(path), Some(stops)) = (&survival_path, &stops) {
+        out.write(path, |tmp| {
+            plot::world::survival(tmp, n, &stops.0, s.duration)
+        })?;
     }
     out.commit()?;
     print(
@@ -212,7 +297,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
             format!(
                 "{} spheres, {:.3} s simulated{} in {:.2} s wall ({:.2}x real time), fidelity {:?} \
              (chain/map/restitution spheres: {:?})\n{} impacts, mean bounce height {:.4} m, \
-             horizontal speed mean {:.3} m/s, max {:.3} m/s; {} at rest, {} lost",
+             horizontal speed mean {:.3} m/s, max {:.3} m/s; {} at rest, {} lost{}",
                 s.spheres,
                 s.duration,
                 if s.interrupted { " (interrupted)" } else { "" },
@@ -225,30 +310,88 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
                 s.mean_horizontal_speed,
                 s.max_horizontal_speed,
                 s.resting,
-                s.lost
+                s.lost,
+                if sc.ageing.is_some() {
+                    format!(", {} fractured, {} boiled away", s.fractured, s.boiled_away)
+                } else {
+                    String::new()
+                }
             )
         },
     );
     Ok(())
 }
 
-/// Fig. 1a: the tracks of the last 0.42 s before `t_end` [s].
-fn write_tracks_plot(
-    out: &mut Outputs,
-    path: &Path,
-    collector: &Collector,
-    sc: &scene::Scene,
-    n: usize,
-    t_end: f64,
-) -> Result<()> {
-    let mut per: Vec<(usize, Vec<(f64, f64)>)> = (0..n).map(|i| (i, Vec::new())).collect();
-    for row in collector
-        .tracks
-        .iter()
-        .filter(|r| r.t >= t_end - TRAIL_SECONDS)
-    {
-        per[row.id].1.push((row.x, row.y));
+#[derive(Args)]
+pub struct MapErrorArgs {
+    /// Scene file (TOML): its [model], [sphere], plate temperature and [ageing] set the maps.
+    scene: PathBuf,
+    /// Impact speeds probed at each mass, spread over the midpoints of the tabulated speeds
+    /// between 0.1 and 1.5 m/s [-].
+    #[arg(long, default_value_t = 8)]
+    speeds: usize,
+    /// Write every probe (mass, impact_speed, map and chain release speed and contact time,
+    /// relative errors) as CSV.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Directory of the response maps' cache (as for `run`).
+    #[arg(long)]
+    cache_dir: Option<PathBuf>,
+    /// Print one JSON object (SI units) instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn map_error(a: MapErrorArgs) -> Result<()> {
+    use leidenfrost::world::response::MapSet;
+    let sc = scene::load_scene(&a.scene)?;
+    check_count("--speeds", a.speeds as u64, 1, 1000)?;
+    let mut out = Outputs::with_inputs(std::iter::once(a.scene.as_path()));
+    if let Some(p) = &a.out {
+        out.check("--out", p)?;
     }
-    let title = format!("tracks of the last {TRAIL_SECONDS} s (t = {t_end:.2} s)");
-    out.write(path, |tmp| plot::tracks(tmp, &per, &sc.plate, &title))
+    let spec = sc.map_spec();
+    let cache = a.cache_dir.clone().unwrap_or_else(default_cache_dir);
+    let (maps, _) = MapSet::load(Some(&cache), &spec, &sc.map_masses())?;
+    let points = maps.probe_points(&spec, a.speeds)?;
+    let probes = maps.probe(&spec, &points)?;
+    let stats = |f: &dyn Fn(&leidenfrost::world::response::MapProbe) -> f64| {
+        let mut v: Vec<f64> = probes.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        (v[v.len() / 2], v[v.len() - 1])
+    };
+    let (release_median, release_max) = stats(&|p| p.release_error);
+    let (contact_median, contact_max) = stats(&|p| p.contact_error);
+    if let Some(p) = &a.out {
+        out.csv(p, &probes)?;
+    }
+    out.commit()?;
+    let masses = maps.masses.clone();
+    print(
+        a.json,
+        serde_json::json!({
+            "masses": masses,
+            "speeds_tabulated": spec.points,
+            "probes": probes.len(),
+            "release_error_median": release_median,
+            "release_error_max": release_max,
+            "contact_error_median": contact_median,
+            "contact_error_max": contact_max,
+        }),
+        || {
+            format!(
+                "maps at {} masses x {} speeds, {} probes against the live chain:\n\
+                 release speed error median {:.3} %, max {:.3} %\n\
+                 contact time error median {:.3} %, max {:.3} %",
+                masses.len(),
+                spec.points,
+                probes.len(),
+                100.0 * release_median,
+                100.0 * release_max,
+                100.0 * contact_median,
+                100.0 * contact_max
+            )
+        },
+    );
+    Ok(())
 }

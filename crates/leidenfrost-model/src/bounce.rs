@@ -73,6 +73,12 @@ impl BounceConfig {
     }
 }
 
+/// Mass boiled off per hot impact [kg]: the paper's Fig. 2d (1.0 +- 0.2 mg/s, "about
+/// 1.5 x 10^2 ug/impact").
+pub const PAPER_MASS_LOSS: f64 = 1.5e-7;
+/// [`PAPER_MASS_LOSS`] as the command line's default text.
+pub const PAPER_MASS_LOSS_ARG: &str = "1.5e-7";
+
 /// Default rebound height below which a sphere is at rest [m] (0.1 mm); the world uses it too.
 pub const DEFAULT_REST_HEIGHT: f64 = 1e-4;
 
@@ -279,12 +285,7 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
         }
 
         // The sphere as it is now, with this impact's vapour law.
-        let scale = (mass / base.sphere.mass).cbrt();
-        let mut params = base;
-        params.sphere.mass = mass;
-        params.sphere.diameter = base.sphere.diameter * scale;
-        // Keep the material's sound speed c^2 ~ kappa d / M: kappa scales as d^2.
-        params.kappa = base.kappa * scale * scale;
+        let mut params = base.with_mass(mass);
         if let Some(f) = &cfg.fluctuations {
             params.trap_height = truncated_normal(&mut rng, base.trap_height, f.trap_height_spread);
             params.alpha = truncated_normal(&mut rng, base.alpha, f.alpha_spread);
@@ -476,4 +477,15 @@ fn mean_std(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
     (mean, var.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_command_line_default_is_the_papers_mass_loss() {
+        assert_eq!(
+            super::PAPER_MASS_LOSS_ARG.parse::<f64>().unwrap(),
+            super::PAPER_MASS_LOSS
+        );
+    }
 }

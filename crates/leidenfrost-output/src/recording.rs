@@ -9,7 +9,8 @@
 //!
 //! - `world/plate` (static): a thin box under a flat plate, or a grid of a dish's spherical cap;
 //!   `world/plate/rim` (static) the rim wall's outline. Reddish on a hot plate, grey on a cold one.
-//! - `world/spheres`: every sphere's centre, with its radius, colour and label (static).
+//! - `world/spheres`: every sphere's centre, with its colour and label (static) and its radius
+//!   (from t = 0, and again as spheres shrink in an ageing run).
 //! - `top/plate` (static), `top/spheres` and `top/tracks`: the same seen from above, for a 2-D
 //!   view (its y axis points down, so these hold (x, -y)); `top/tracks` is drawn small and, in
 //!   the default blueprint, over the last `trail_seconds`.
@@ -72,6 +73,12 @@ const LINE_RADIUS: f32 = 1.0;
 const TRAIL_RADIUS: f32 = 1.5;
 /// Spheres whose height is plotted (ids 0 to this less one).
 pub const HEIGHT_PLOTTED: usize = 10;
+/// Most frames sent as one chunk per entity. A file sink keeps every chunk's metadata (~0.6 kB)
+/// in memory until it writes the footer, so chunks of many frames keep a long run's memory
+/// flat (rerun's batcher, left to itself, cuts a chunk every 200 ms of wall time).
+const FRAME_BLOCK: usize = 256;
+/// Most sphere positions buffered before the frames go out (bounds the buffer for big crowds).
+const FRAME_BLOCK_POINTS: usize = 200_000;
 /// Impacts buffered before they are sent as one chunk.
 const IMPACT_BATCH: usize = 4096;
 
@@ -87,7 +94,9 @@ pub struct Recorder {
     radii: Vec<f64>,
     /// How long a trail reaches back [s].
     trail_seconds: f64,
-    /// Frame buffers, reused.
+    /// Frames not yet sent: their times [s], positions (frame-major, sphere id inside), top-down
+    /// positions and heights of the plotted spheres.
+    frame_times: Vec<f64>,
     positions: Vec<[f32; 3]>,
     top: Vec<[f32; 2]>,
     heights: Vec<f64>,
@@ -184,13 +193,16 @@ impl Recorder {
             path: path.to_path_buf(),
             radii: radii.to_vec(),
             trail_seconds,
-            positions: Vec::with_capacity(radii.len()),
-            top: Vec::with_capacity(radii.len()),
-            heights: Vec::with_capacity(HEIGHT_PLOTTED),
+            frame_times: Vec::new(),
+            positions: Vec::new(),
+            top: Vec::new(),
+            heights: Vec::new(),
             impacts: Vec::new(),
             traced: BTreeSet::new(),
         };
         recorder.log_statics(plate)?;
+        let radii = recorder.radii.clone();
+        recorder.log_radii(0.0, &radii)?;
         let sent = blueprint::send(recorder.stream(), trail_seconds);
         recorder.check(sent)?;
         Ok(recorder)
@@ -268,13 +280,11 @@ impl Recorder {
         )?;
         let n = self.radii.len();
         let colors: Vec<Color> = (0..n).map(color).collect();
-        let radii: Vec<f32> = self.radii.iter().map(|r| *r as f32).collect();
         let labels: Vec<String> = (0..n).map(|id| format!("sphere {id}")).collect();
         self.check(
             rec.log_static(
                 "world/spheres",
                 &Points3D::update_fields()
-                    .with_radii(radii.iter().copied())
                     .with_colors(colors.iter().copied())
                     .with_labels(labels.iter().cloned())
                     .with_show_labels(false),
@@ -284,7 +294,6 @@ impl Recorder {
             rec.log_static(
                 "top/spheres",
                 &Points2D::update_fields()
-                    .with_radii(radii.iter().copied())
                     .with_colors(colors.iter().copied())
                     .with_labels(labels.iter().cloned())
                     .with_show_labels(false),
@@ -307,12 +316,10 @@ impl Recorder {
                     .with_names(labels[..plotted].iter().map(|l| format!("{l} [m]"))),
             ),
         )?;
-        self.check(
-            rec.log_static(
-                "plots/impact_energy",
-                &SeriesPoints::new().with_names(["impact energy [μJ]"]),
-            ),
-        )?;
+        self.check(rec.log_static(
+            "plots/impact_energy",
+            &SeriesPoints::new().with_names(["impact energy [μJ]"]),
+        ))?;
         Ok(())
     }
 
@@ -329,13 +336,11 @@ impl Recorder {
         if !t.is_finite() {
             return Err(Error::invalid("frame time", t, "finite"));
         }
-        self.positions.clear();
+        self.frame_times.push(t);
         self.positions
             .extend(centres.iter().map(|c| c.map(|v| v as f32)));
-        self.top.clear();
         self.top
-            .extend(self.positions.iter().map(|p| [p[0], -p[1]]));
-        self.heights.clear();
+            .extend(centres.iter().map(|c| [c[0] as f32, -(c[1] as f32)]));
         self.heights.extend(
             centres
                 .iter()
@@ -343,29 +348,89 @@ impl Recorder {
                 .take(HEIGHT_PLOTTED)
                 .map(|(c, r)| c[2] - r),
         );
+        if self.frame_times.len() >= FRAME_BLOCK || self.positions.len() >= FRAME_BLOCK_POINTS {
+            self.send_frames()?;
+        }
+        Ok(())
+    }
+
+    /// Sends the buffered frames, one chunk per entity.
+    fn send_frames(&mut self) -> Result<()> {
+        if self.frame_times.is_empty() {
+            return Ok(());
+        }
+        let frames = self.frame_times.len();
+        let n = self.radii.len();
+        let plotted = n.min(HEIGHT_PLOTTED);
+        let rec = self.stream();
+        let times = TimeColumn::new_duration_secs(TIMELINE, self.frame_times.iter().copied());
+        let rows = |k: usize| std::iter::repeat_n(k, frames);
+        let world = self.check(
+            Points3D::update_fields()
+                .with_positions(self.positions.iter().copied())
+                .columns(rows(n)),
+        )?;
+        let top = self.check(
+            Points2D::update_fields()
+                .with_positions(self.top.iter().copied())
+                .columns(rows(n)),
+        )?;
+        let tracks = self.check(
+            Points2D::update_fields()
+                .with_positions(self.top.iter().copied())
+                .columns(rows(n)),
+        )?;
+        let heights =
+            self.check(Scalars::new(self.heights.iter().copied()).columns(rows(plotted)))?;
+        let sent = rec
+            .send_columns("world/spheres", [times.clone()], world)
+            .and_then(|()| rec.send_columns("top/spheres", [times.clone()], top))
+            .and_then(|()| rec.send_columns("top/tracks", [times.clone()], tracks))
+            .and_then(|()| rec.send_columns("plots/height", [times], heights));
+        self.check(sent)?;
+        self.frame_times.clear();
+        self.positions.clear();
+        self.top.clear();
+        self.heights.clear();
+        Ok(())
+    }
+
+    /// Every sphere's radius [m] from time `t` [s] on (spheres that shrink; the radii given to
+    /// [`Recorder::create`] hold from t = 0).
+    pub fn sphere_radii(&mut self, t: f64, radii: &[f64]) -> Result<()> {
+        if radii.len() != self.radii.len() {
+            return Err(Error::invalid(
+                "number of sphere radii",
+                radii.len(),
+                &format!("{} (one per sphere)", self.radii.len()),
+            ));
+        }
+        if !t.is_finite() {
+            return Err(Error::invalid("radii time", t, "finite"));
+        }
+        for r in radii {
+            check_range("sphere radius", *r, 1e-9, 1e3)?;
+        }
+        // The buffered frames' heights were taken with the old radii: send them first.
+        self.send_frames()?;
+        self.radii.copy_from_slice(radii);
+        self.log_radii(t, radii)
+    }
+
+    /// Radii are temporal (never static), so that they can change as spheres shrink.
+    fn log_radii(&self, t: f64, radii: &[f64]) -> Result<()> {
         let rec = self.stream();
         rec.set_duration_secs(TIMELINE, t);
+        let radii: Vec<f32> = radii.iter().map(|r| *r as f32).collect();
         let logged = rec
             .log(
                 "world/spheres",
-                &Points3D::update_fields().with_positions(self.positions.iter().copied()),
+                &Points3D::update_fields().with_radii(radii.iter().copied()),
             )
             .and_then(|()| {
                 rec.log(
                     "top/spheres",
-                    &Points2D::update_fields().with_positions(self.top.iter().copied()),
-                )
-            })
-            .and_then(|()| {
-                rec.log(
-                    "top/tracks",
-                    &Points2D::update_fields().with_positions(self.top.iter().copied()),
-                )
-            })
-            .and_then(|()| {
-                rec.log(
-                    "plots/height",
-                    &Scalars::new(self.heights.iter().copied()),
+                    &Points2D::update_fields().with_radii(radii.iter().copied()),
                 )
             });
         self.check(logged)
@@ -433,7 +498,8 @@ impl Recorder {
         let impacts = std::mem::take(&mut self.impacts);
         let rec = self.stream();
         let times = TimeColumn::new_duration_secs(TIMELINE, impacts.iter().map(|i| i.0));
-        let values = self.check(Scalars::new(impacts.iter().map(|i| i.1)).columns_of_unit_batches())?;
+        let values =
+            self.check(Scalars::new(impacts.iter().map(|i| i.1)).columns_of_unit_batches())?;
         let colours = self.check(
             SeriesPoints::update_fields()
                 .with_colors(impacts.iter().map(|i| i.2))
@@ -498,6 +564,7 @@ impl Recorder {
     /// Flushes and closes the recording and moves it to its path; the file is complete
     /// afterwards.
     pub fn finish(mut self) -> Result<()> {
+        self.send_frames()?;
         self.send_impacts()?;
         let stream = self.stream.take().expect("the stream is open until finish");
         let flushed = stream.flush_blocking();
@@ -524,6 +591,10 @@ impl Observer for Recorder {
 
     fn chain_trace(&mut self, id: usize, samples: &[ChainSample]) -> Result<()> {
         Recorder::chain_trace(self, id, samples)
+    }
+
+    fn radii(&mut self, t: f64, radii: &[f64]) -> Result<()> {
+        self.sphere_radii(t, radii)
     }
 }
 

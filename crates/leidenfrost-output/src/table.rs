@@ -1,6 +1,7 @@
 //! CSV tables.
 
 use leidenfrost_model::error::{Error, Result};
+use leidenfrost_world::sim::Observer;
 use serde::Serialize;
 use std::path::Path;
 
@@ -16,4 +17,196 @@ pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
 
 fn csv_error(path: &Path, e: csv::Error) -> Error {
     Error::io(path, std::io::Error::other(e.to_string()))
+}
+
+/// A row type whose column names are known without a row, so that a table with no rows still
+/// has its header.
+pub trait Columns: Serialize {
+    /// The column names, in the order the rows serialise.
+    const COLUMNS: &'static [&'static str];
+}
+
+impl Columns for leidenfrost_world::sim::TrackRow {
+    const COLUMNS: &'static [&'static str] = &["t", "id", "x", "y", "z", "vx", "vy", "vz"];
+}
+
+impl Columns for leidenfrost_world::sim::ImpactRow {
+    const COLUMNS: &'static [&'static str] = &[
+        "t",
+        "id",
+        "v_in",
+        "v_out",
+        "energy_change",
+        "contact_time",
+        "mass",
+    ];
+}
+
+impl Columns for leidenfrost_world::sim::DeathRow {
+    const COLUMNS: &'static [&'static str] = &["t", "id", "cause", "impacts", "mass"];
+}
+
+/// A CSV table written row by row as a run produces it (nothing kept in memory), header first.
+/// Write it to a temporary path from [`crate::files::Outputs::reserve`], so that the table
+/// appears at its target only when the run ends.
+pub struct CsvStream<T> {
+    out: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    path: std::path::PathBuf,
+    /// Rows written [-].
+    pub rows: u64,
+    row: std::marker::PhantomData<fn(&T)>,
+}
+
+impl<T> std::fmt::Debug for CsvStream<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CsvStream")
+            .field("path", &self.path)
+            .field("rows", &self.rows)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<T: Columns> CsvStream<T> {
+    /// Creates `path` and writes the header.
+    pub fn create(path: &Path) -> Result<CsvStream<T>> {
+        let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+        let mut out = csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(std::io::BufWriter::new(file));
+        out.write_record(T::COLUMNS)
+            .map_err(|e| csv_error(path, e))?;
+        Ok(CsvStream {
+            out,
+            path: path.to_path_buf(),
+            rows: 0,
+            row: std::marker::PhantomData,
+        })
+    }
+
+    /// Appends one row.
+    pub fn push(&mut self, row: &T) -> Result<()> {
+        self.out
+            .serialize(row)
+            .map_err(|e| csv_error(&self.path, e))?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Flushes the table to its file.
+    pub fn finish(&mut self) -> Result<()> {
+        self.out.flush().map_err(|e| Error::io(&self.path, e))
+    }
+}
+
+/// The tracks table as a world observer.
+impl Observer for CsvStream<leidenfrost_world::sim::TrackRow> {
+    fn tracks(&mut self, _t: f64, rows: &[leidenfrost_world::sim::TrackRow]) -> Result<()> {
+        rows.iter().try_for_each(|r| self.push(r))
+    }
+}
+
+/// The deaths table as a world observer.
+impl Observer for CsvStream<leidenfrost_world::sim::DeathRow> {
+    fn death(&mut self, row: &leidenfrost_world::sim::DeathRow) -> Result<()> {
+        self.push(row)
+    }
+}
+
+/// The impacts table as a world observer.
+impl Observer for CsvStream<leidenfrost_world::sim::ImpactRow> {
+    fn impact(&mut self, row: &leidenfrost_world::sim::ImpactRow) -> Result<()> {
+        self.push(row)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use leidenfrost_world::sim::{ImpactRow, TrackRow};
+
+    /// The header serde writes for one row.
+    fn serde_header<T: Serialize>(row: &T) -> Vec<String> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(row).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        text.lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .map(String::from)
+            .collect()
+    }
+
+    fn check_columns<T: Columns>(row: &T) {
+        assert_eq!(serde_header(row), T::COLUMNS);
+    }
+
+    #[test]
+    fn columns_are_the_serialised_field_names() {
+        check_columns(&TrackRow {
+            t: 0.0,
+            id: 0,
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            vx: 0.0,
+            vy: 0.0,
+            vz: 0.0,
+        });
+        check_columns(&ImpactRow {
+            t: 0.0,
+            id: 0,
+            v_in: 0.0,
+            v_out: 0.0,
+            energy_change: 0.0,
+            contact_time: 0.0,
+            mass: 0.0,
+        });
+        check_columns(&leidenfrost_world::sim::DeathRow {
+            t: 0.0,
+            id: 0,
+            cause: leidenfrost_world::sim::Cause::BoiledAway,
+            impacts: 0,
+            mass: 0.0,
+        });
+    }
+
+    #[test]
+    fn a_streamed_table_reads_back_and_an_empty_one_has_its_header() {
+        let dir =
+            std::env::temp_dir().join(format!("leidenfrost-csvstream-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (full, empty) = (dir.join("full.csv"), dir.join("empty.csv"));
+        let rows: Vec<ImpactRow> = (0..3)
+            .map(|i| ImpactRow {
+                t: 0.1 * i as f64,
+                id: i,
+                v_in: 0.5,
+                v_out: 0.6,
+                energy_change: 1e-6,
+                contact_time: 6e-3,
+                mass: 3e-4,
+            })
+            .collect();
+        let mut s = CsvStream::<ImpactRow>::create(&full).unwrap();
+        rows.iter().for_each(|r| s.push(r).unwrap());
+        s.finish().unwrap();
+        let mut whole = dir.join("whole.csv");
+        write_csv(&whole, &rows).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&full).unwrap(),
+            std::fs::read_to_string(&whole).unwrap(),
+            "streamed and whole tables agree"
+        );
+        CsvStream::<TrackRow>::create(&empty)
+            .unwrap()
+            .finish()
+            .unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&empty).unwrap(),
+            "t,id,x,y,z,vx,vy,vz\n"
+        );
+        whole.pop();
+        std::fs::remove_dir_all(&whole).ok();
+    }
 }

@@ -219,6 +219,184 @@ impl ResponseMap {
     }
 }
 
+/// Response maps of one sphere at several masses, for spheres that shrink as they boil off:
+/// each is the map of the chain [`ChainParams::with_mass`] gives at that mass, cached on its own
+/// key; between two masses the response is interpolated linearly in mass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapSet {
+    /// Tabulated masses [kg], increasing.
+    pub masses: Vec<f64>,
+    /// The map at each mass.
+    pub maps: Vec<ResponseMap>,
+}
+
+impl MapSet {
+    /// The maps of `spec`'s sphere at each of `masses` [kg] (one mass: the map of `spec`
+    /// itself), from the cache directory `dir` where usable, else built (and stored there).
+    /// The source is `Cache` if every map came from the cache, `Rebuilt` if any was rebuilt.
+    pub fn load(dir: Option<&Path>, spec: &MapSpec, masses: &[f64]) -> Result<(MapSet, MapSource)> {
+        if masses.is_empty()
+            || masses
+                .windows(2)
+                .any(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less))
+        {
+            return Err(Error::Internal(format!(
+                "map masses must increase strictly: {masses:?}"
+            )));
+        }
+        let mut maps = Vec::with_capacity(masses.len());
+        let mut sources = Vec::with_capacity(masses.len());
+        for &m in masses {
+            let mut at = *spec;
+            if m != spec.params.sphere.mass {
+                at.params = spec.params.with_mass(m);
+            }
+            let (map, source) = match dir {
+                Some(dir) => ResponseMap::cached(dir, &at)?,
+                None => (ResponseMap::build(&at)?, MapSource::Built),
+            };
+            maps.push(map);
+            sources.push(source);
+        }
+        let source = if let Some(MapSource::Rebuilt(why)) =
+            sources.iter().find(|s| matches!(s, MapSource::Rebuilt(_)))
+        {
+            MapSource::Rebuilt(why.clone())
+        } else if sources.iter().all(|s| *s == MapSource::Cache) {
+            MapSource::Cache
+        } else {
+            MapSource::Built
+        };
+        Ok((
+            MapSet {
+                masses: masses.to_vec(),
+                maps,
+            },
+            source,
+        ))
+    }
+
+    /// Whether `speed` [m/s] lies within the tabulated range (the same at every mass).
+    pub fn covers(&self, speed: f64) -> bool {
+        self.maps[0].covers(speed)
+    }
+
+    /// Release speed [m/s] and contact time [s] of a sphere of `mass` [kg] hitting at `speed`
+    /// [m/s]: each bracketing map's response, interpolated linearly in mass (the end map's
+    /// outside the tabulated masses).
+    pub fn response(&self, mass: f64, speed: f64) -> (f64, f64) {
+        let m = &self.masses;
+        if m.len() == 1 || mass <= m[0] {
+            return self.maps[0].response(speed);
+        }
+        if mass >= m[m.len() - 1] {
+            return self.maps[m.len() - 1].response(speed);
+        }
+        let k = m.partition_point(|x| *x <= mass).clamp(1, m.len() - 1);
+        let w = (mass - m[k - 1]) / (m[k] - m[k - 1]);
+        let (a, b) = (
+            self.maps[k - 1].response(speed),
+            self.maps[k].response(speed),
+        );
+        (a.0 + w * (b.0 - a.0), a.1 + w * (b.1 - a.1))
+    }
+}
+
+/// One map response checked against the live chain.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct MapProbe {
+    /// Sphere mass [kg].
+    pub mass: f64,
+    /// Impact speed [m/s].
+    pub impact_speed: f64,
+    /// Release speed from the maps [m/s].
+    pub map_release_speed: f64,
+    /// Release speed of the live chain of that sphere [m/s].
+    pub chain_release_speed: f64,
+    /// |map - chain| / chain, release speed [-].
+    pub release_error: f64,
+    /// Contact time from the maps [s].
+    pub map_contact_time: f64,
+    /// Contact time of the live chain [s].
+    pub chain_contact_time: f64,
+    /// |map - chain| / chain, contact time [-].
+    pub contact_error: f64,
+}
+
+impl MapSet {
+    /// Where interpolation errs most: every tabulated mass and every mass halfway between two,
+    /// times `speeds` impact speeds taken among the geometric midpoints of neighbouring
+    /// tabulated speeds within [`PROBE_SPEEDS`] (spread evenly over them).
+    pub fn probe_points(&self, spec: &MapSpec, speeds: usize) -> Result<Vec<(f64, f64)>> {
+        let nodes = spec.speeds()?;
+        let mids: Vec<f64> = nodes
+            .windows(2)
+            .map(|w| (w[0] * w[1]).sqrt())
+            .filter(|v| (PROBE_SPEEDS[0]..=PROBE_SPEEDS[1]).contains(v))
+            .collect();
+        if mids.is_empty() {
+            return Err(Error::invalid(
+                "model.map_speed_range",
+                format!("{:?}", spec.speed_range),
+                &format!(
+                    "tabulated speeds with midpoints inside {:?} m/s to probe",
+                    PROBE_SPEEDS
+                ),
+            ));
+        }
+        let k = speeds.clamp(1, mids.len());
+        let picked: Vec<f64> = (0..k)
+            .map(|j| mids[j * (mids.len() - 1) / (k - 1).max(1)])
+            .collect();
+        let mut masses = Vec::new();
+        for (j, m) in self.masses.iter().enumerate() {
+            masses.push(*m);
+            if let Some(next) = self.masses.get(j + 1) {
+                masses.push(0.5 * (m + next));
+            }
+        }
+        Ok(masses
+            .iter()
+            .flat_map(|m| picked.iter().map(move |v| (*m, *v)))
+            .collect())
+    }
+
+    /// The maps' response at each (mass [kg], impact speed [m/s]) of `points` against a live
+    /// chain impact of that sphere (the chain of `spec` at that mass), in parallel.
+    pub fn probe(&self, spec: &MapSpec, points: &[(f64, f64)]) -> Result<Vec<MapProbe>> {
+        let g = spec.params.gravity;
+        points
+            .par_iter()
+            .map(|&(mass, speed)| {
+                let params = if mass == spec.params.sphere.mass {
+                    spec.params
+                } else {
+                    spec.params.with_mass(mass)
+                };
+                let cfg = ImpactConfig::from_speed(params, spec.numerics, speed, spec.hot);
+                let r = run_impact(&cfg)?.result;
+                let chain_release_speed = (2.0 * g * r.rebound_height).sqrt();
+                let (map_release_speed, map_contact_time) = self.response(mass, speed);
+                let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+                Ok(MapProbe {
+                    mass,
+                    impact_speed: speed,
+                    map_release_speed,
+                    chain_release_speed,
+                    release_error: rel(map_release_speed, chain_release_speed),
+                    map_contact_time,
+                    chain_contact_time: r.contact_time,
+                    contact_error: rel(map_contact_time, r.contact_time),
+                })
+            })
+            .collect()
+    }
+}
+
+/// Impact speeds the map is probed at [m/s]: drops of the bottom from about 0.5 mm to 11 cm,
+/// the bounces a run sees.
+pub const PROBE_SPEEDS: [f64; 2] = [0.1, 1.5];
+
 /// Writes `bytes` to `path` through a file named for this process and moment, renamed into
 /// place: readers see no file or a whole one, and concurrent writers do not mix.
 fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {

@@ -128,6 +128,9 @@ pub struct Scene {
     pub kicks: Kicks,
     /// Sphere-sphere contacts (`[contact]`).
     pub contact: SphereContact,
+    /// Spheres that shrink as they boil off and may fracture (`[ageing]`); off when absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ageing: Option<Ageing>,
     /// What is recorded and where (`[output]`).
     pub output: Output,
 }
@@ -148,6 +151,7 @@ impl Default for Scene {
             model: Model::default(),
             kicks: Kicks::default(),
             contact: SphereContact::default(),
+            ageing: None,
             output: Output::default(),
         }
     }
@@ -337,6 +341,59 @@ impl Default for SphereContact {
     }
 }
 
+/// Ageing spheres (`[ageing]`): each impact on a hot plate boils off a fixed mass, and the
+/// sphere's diameter and chain follow at constant density ([`ChainParams::with_mass`]);
+/// optionally an empirical fracture hazard ends a sphere's bouncing. Off when the table is
+/// absent.
+///
+/// [`ChainParams::with_mass`]: leidenfrost_model::chain::ChainParams::with_mass
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ageing {
+    /// Mass boiled off by each impact on a hot plate [kg], in [0, 1e-2 x sphere.mass]; default
+    /// the paper's 1.5e-7 (Fig. 2d: 1.0 mg/s, ~150 ug per impact).
+    pub mass_loss: f64,
+    /// Share of its initial mass below which a sphere has boiled away and leaves the plate [-],
+    /// in [0.05, 0.99]; default 0.5. A cut-off of the model (the maps end there), not physics.
+    pub min_mass_fraction: f64,
+    /// Masses the response map is tabulated at, evenly from `min_mass_fraction` to 1 of the
+    /// initial mass (map fidelity) [-], in [2, 64]; default 5.
+    pub map_masses: usize,
+    /// Mean number of impacts before a sphere fractures: each impact fractures it with
+    /// probability 1 / this, so lifetimes in impacts are geometric with this mean [-], in
+    /// [1, 1e12]. Not physics we model (the paper's cause of death); absent: never.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fracture_mean_impacts: Option<f64>,
+}
+
+impl Default for Ageing {
+    fn default() -> Self {
+        Ageing {
+            mass_loss: leidenfrost_model::bounce::PAPER_MASS_LOSS,
+            min_mass_fraction: 0.5,
+            map_masses: 5,
+            fracture_mean_impacts: None,
+        }
+    }
+}
+
+impl Ageing {
+    /// The tabulated masses [kg] for a sphere of initial `mass` [kg], increasing.
+    pub fn map_masses(&self, mass: f64) -> Vec<f64> {
+        let lo = self.min_mass_fraction * mass;
+        let n = self.map_masses.max(2);
+        (0..n)
+            .map(|k| {
+                if k + 1 == n {
+                    mass
+                } else {
+                    lo + (mass - lo) * k as f64 / (n - 1) as f64
+                }
+            })
+            .collect()
+    }
+}
+
 /// What is recorded and where (`[output]`). Paths are relative to the current directory; the
 /// command line's flags override them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -359,6 +416,12 @@ pub struct Output {
     /// PNG figure.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plot: Option<String>,
+    /// Deaths CSV (one row per sphere that stopped bouncing: fracture, boiled away, lost).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deaths: Option<String>,
+    /// PNG figure of the spheres still bouncing against time (Fig. 1b).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub survival_plot: Option<String>,
 }
 
 impl Default for Output {
@@ -370,6 +433,8 @@ impl Default for Output {
             impacts: None,
             rrd: None,
             plot: None,
+            deaths: None,
+            survival_plot: None,
         }
     }
 }
@@ -379,6 +444,27 @@ impl Scene {
     /// name the key path only (there is no text to find lines in).
     pub fn validate(&self) -> Result<()> {
         self.check(&Locator::new("scene", "", None))
+    }
+
+    /// What the scene's response map is built from (map fidelity).
+    pub fn map_spec(&self) -> crate::response::MapSpec {
+        crate::response::MapSpec {
+            params: self.model.chain_params(&self.sphere, self.gravity),
+            hot: self.plate.hot,
+            numerics: self.model.numerics(),
+            points: self.model.map_points,
+            speed_range: self.model.map_speed_range,
+        }
+    }
+
+    /// The sphere masses the response map is tabulated at [kg]: the sphere's own, or with
+    /// spheres that shrink on a hot plate, `ageing.map_masses` of them down to
+    /// `ageing.min_mass_fraction` of it.
+    pub fn map_masses(&self) -> Vec<f64> {
+        match self.ageing {
+            Some(a) if a.mass_loss > 0.0 && self.plate.hot => a.map_masses(self.sphere.mass),
+            _ => vec![self.sphere.mass],
+        }
     }
 
     /// Number of spheres: the explicit ones plus the spawned ones.
@@ -540,6 +626,19 @@ impl Scene {
         loc.range("kicks.retention", self.kicks.retention, 0.0, 1.0)?;
         loc.range("contact.restitution", self.contact.restitution, 0.0, 1.0)?;
         loc.range("contact.friction", self.contact.friction, 0.0, 10.0)?;
+        if let Some(a) = &self.ageing {
+            loc.range(
+                "ageing.mass_loss",
+                a.mass_loss,
+                0.0,
+                1e-2 * self.sphere.mass,
+            )?;
+            loc.range("ageing.min_mass_fraction", a.min_mass_fraction, 0.05, 0.99)?;
+            loc.count("ageing.map_masses", a.map_masses as u64, 2, 64)?;
+            if let Some(k) = a.fracture_mean_impacts {
+                loc.range("ageing.fracture_mean_impacts", k, 1.0, 1e12)?;
+            }
+        }
 
         let out = &self.output;
         loc.range("output.track_interval", out.track_interval, 1e-5, 1.0)?;
@@ -548,6 +647,8 @@ impl Scene {
             ("output.impacts", &out.impacts),
             ("output.rrd", &out.rrd),
             ("output.plot", &out.plot),
+            ("output.deaths", &out.deaths),
+            ("output.survival_plot", &out.survival_plot),
         ] {
             if path.as_deref().is_some_and(|p| p.trim().is_empty()) {
                 return Err(Error::invalid(&loc.field(key), "\"\"", "a file path"));

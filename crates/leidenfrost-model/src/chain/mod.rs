@@ -94,6 +94,20 @@ impl ChainParams {
         check_gravity(self.gravity)
     }
 
+    /// The same sphere's chain at `mass` [kg], as it shrinks by boiling off (constant density):
+    /// the diameter scales as (mass / M)^(1/3) and kappa, which stands for Y d^2, as the diameter
+    /// squared, so that the material's sound speed stays; the vapour law (l*, alpha, tau) and
+    /// everything else are unchanged. The one rule for ageing spheres, in the bounce model and
+    /// the world alike.
+    pub fn with_mass(&self, mass: f64) -> ChainParams {
+        let scale = (mass / self.sphere.mass).cbrt();
+        let mut aged = *self;
+        aged.sphere.mass = mass;
+        aged.sphere.diameter = self.sphere.diameter * scale;
+        aged.kappa = self.kappa * scale * scale;
+        aged
+    }
+
     /// Point mass m = M/N [kg].
     pub fn point_mass(&self) -> f64 {
         self.sphere.mass / self.n as f64

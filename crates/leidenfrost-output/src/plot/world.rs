@@ -157,3 +157,160 @@ mod tests {
         }
     }
 }
+
+/// Fig. 1b's observation: how many of `spheres` are still bouncing against time [min], from
+/// the times [s] each stopped (fracture, boiled away, lost), over a run of `duration` [s]; the
+/// paper's "typically two to three minutes" is shaded.
+pub fn survival(path: &Path, spheres: usize, stops: &[f64], duration: f64) -> Result<()> {
+    let mut times: Vec<f64> = stops.iter().copied().filter(|t| t.is_finite()).collect();
+    times.sort_by(f64::total_cmp);
+    // A step curve: the count drops at each stop.
+    let mut points = vec![(0.0, spheres as f64)];
+    let mut left = spheres as f64;
+    for t in &times {
+        points.push((t / 60.0, left));
+        left -= 1.0;
+        points.push((t / 60.0, left));
+    }
+    points.push((duration / 60.0, left));
+    let stopped = times.len();
+    let median = if stopped * 2 > spheres {
+        Some(times[(spheres - 1) / 2] / 60.0)
+    } else {
+        None
+    };
+    render(path, ONE_PANEL, |root| {
+        let x = 0.0..(duration / 60.0).max(1e-3);
+        let y = 0.0..(spheres as f64 * 1.05).max(1.0);
+        let caption = match median {
+            Some(m) => format!("Fig. 1b: spheres still bouncing (median lifetime {m:.2} min)"),
+            None => "Fig. 1b: spheres still bouncing".to_string(),
+        };
+        let mut c = chart(root, &caption, x, y, MAIN)?;
+        axes(&mut c, "time t [min]", "spheres bouncing [-]", MAIN)?;
+        // The paper: "a sphere typically bounces for two to three minutes".
+        let band_end = (duration / 60.0).min(3.0);
+        if band_end > 2.0 {
+            c.draw_series(std::iter::once(Rectangle::new(
+                [(2.0, 0.0), (band_end, spheres as f64 * 1.05)],
+                RGBColor(255, 200, 150).mix(0.35).filled(),
+            )))?
+            .label("paper: typically 2-3 min")
+            .legend(|(x, y)| {
+                Rectangle::new(
+                    [(x, y - 6), (x + 2 * GLYPH_CENTER, y + 6)],
+                    RGBColor(255, 200, 150).mix(0.6).filled(),
+                )
+            });
+        }
+        c.draw_series(LineSeries::new(points.iter().copied(), RED.stroke_width(2)))?
+            .label("simulated")
+            .legend(|(x, y)| {
+                PathElement::new([(x, y), (x + 2 * GLYPH_CENTER, y)], RED.stroke_width(2))
+            });
+        c.configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font((FONT, MAIN.label))
+            .draw()?;
+        Ok(())
+    })
+}
+
+/// Keeps each sphere's last `seconds` of track samples, for [`tracks`] at the end of a run:
+/// memory is bounded by the trail, not the run.
+#[derive(Debug, Clone)]
+pub struct Trails {
+    seconds: f64,
+    /// Samples (t [s], x [m], y [m]) by sphere id, oldest first.
+    per_sphere: Vec<std::collections::VecDeque<(f64, f64, f64)>>,
+}
+
+impl Trails {
+    /// Trails of `seconds` [s] for `n` spheres.
+    pub fn new(n: usize, seconds: f64) -> Trails {
+        Trails {
+            seconds,
+            per_sphere: vec![std::collections::VecDeque::new(); n],
+        }
+    }
+
+    /// Each sphere's (x, y) [m] at the samples with t ≥ `t_end` − seconds, in time order.
+    pub fn ending_at(&self, t_end: f64) -> Vec<(usize, Vec<(f64, f64)>)> {
+        self.per_sphere
+            .iter()
+            .enumerate()
+            .map(|(id, q)| {
+                let kept = q
+                    .iter()
+                    .filter(|s| s.0 >= t_end - self.seconds && s.0 <= t_end)
+                    .map(|s| (s.1, s.2))
+                    .collect();
+                (id, kept)
+            })
+            .collect()
+    }
+}
+
+impl leidenfrost_world::sim::Observer for Trails {
+    fn tracks(&mut self, t: f64, rows: &[leidenfrost_world::sim::TrackRow]) -> Result<()> {
+        for r in rows {
+            if r.id >= self.per_sphere.len() {
+                self.per_sphere.resize(r.id + 1, Default::default());
+            }
+            self.per_sphere[r.id].push_back((r.t, r.x, r.y));
+        }
+        // Older than any trail that can still end at t or later.
+        let oldest = t - self.seconds;
+        for q in &mut self.per_sphere {
+            while q.front().is_some_and(|s| s.0 < oldest) {
+                q.pop_front();
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod trail_tests {
+    use super::*;
+    use leidenfrost_world::sim::{Observer, TrackRow};
+
+    #[test]
+    fn trails_keep_the_last_seconds_only() {
+        let mut trails = Trails::new(2, 0.42);
+        let dt = 0.01;
+        for k in 0..=300 {
+            let t = k as f64 * dt;
+            let row = |id| TrackRow {
+                t,
+                id,
+                x: t,
+                y: id as f64,
+                z: 0.0,
+                vx: 0.0,
+                vy: 0.0,
+                vz: 0.0,
+            };
+            // Sphere 1 is lost at t = 2 s.
+            let rows: Vec<TrackRow> = if t < 2.0 {
+                vec![row(0), row(1)]
+            } else {
+                vec![row(0)]
+            };
+            trails.tracks(t, &rows).unwrap();
+        }
+        let t_end = 3.0;
+        let got = trails.ending_at(t_end);
+        // Samples at t >= 2.58 s, as the whole-run filter would keep them.
+        let expected: Vec<(f64, f64)> = (0..=300)
+            .map(|k| k as f64 * dt)
+            .filter(|t| *t >= t_end - 0.42)
+            .map(|t| (t, 0.0))
+            .collect();
+        assert_eq!(got[0].1, expected);
+        assert!(got[1].1.is_empty(), "a sphere lost long ago has no trail");
+        let memory: usize = trails.per_sphere.iter().map(|q| q.len()).sum();
+        assert!(memory <= 44, "{memory} samples kept");
+    }
+}

@@ -39,8 +39,8 @@ impl RecordingFile {
     /// Decodes every message of the file at `path`.
     pub fn read(path: &Path) -> Result<RecordingFile> {
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        let decoder =
-            DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| bad_file(path, e))?;
+        let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file))
+            .map_err(|e| bad_file(path, e))?;
         let (mut recording, mut blueprint) = (Vec::new(), Vec::new());
         for msg in decoder {
             if let LogMsg::ArrowMsg(store, arrow) = msg.map_err(|e| bad_file(path, e))? {

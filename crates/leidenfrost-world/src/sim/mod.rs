@@ -12,19 +12,20 @@ mod contact;
 mod observer;
 
 pub use observer::{
-    ChainSample, Collector, FrameClock, ImpactRow, Observer, Step, TrackRow, TrackSampler,
+    Cause, ChainSample, Collector, DeathRow, FrameClock, ImpactRow, Observer, Step, TrackRow,
+    TrackSampler,
 };
 
 use crate::plate::Plate;
-use crate::response::{MapSource, MapSpec, ResponseMap};
-use crate::scene::{Fidelity, Scene};
+use crate::response::{MapSet, MapSource};
+use crate::scene::{Ageing, Fidelity, Scene};
 use contact::{Contact, Normal};
 use leidenfrost_model::bounce::DEFAULT_REST_HEIGHT;
 use leidenfrost_model::chain::{ChainParams, ImpactConfig, ImpactRun, Numerics};
 use leidenfrost_model::error::{Error, Result, check_count, check_range};
 use leidenfrost_model::material::Sphere;
 use leidenfrost_model::progress;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rapier3d::prelude::*;
@@ -87,6 +88,10 @@ pub struct RunSummary {
     pub resting: usize,
     /// Spheres that left the plate over its edge and fell.
     pub lost: usize,
+    /// Spheres that fractured (`ageing.fracture_mean_impacts`).
+    pub fractured: usize,
+    /// Spheres that shrank below `ageing.min_mass_fraction` of their mass and left.
+    pub boiled_away: usize,
     /// Whether the run was interrupted before its duration.
     pub interrupted: bool,
     /// World steps taken.
@@ -120,6 +125,8 @@ pub struct RunOutput {
     pub tracks: Vec<TrackRow>,
     /// Impacts.
     pub impacts: Vec<ImpactRow>,
+    /// Deaths.
+    pub deaths: Vec<DeathRow>,
 }
 
 /// The level each sphere gets for a fidelity: `auto` is the response map (the chain's own
@@ -140,6 +147,18 @@ pub fn levels(fidelity: Fidelity, n: usize, traced: &[usize]) -> Vec<Level> {
 /// One sphere's bookkeeping beside its rapier body.
 struct Body {
     handle: RigidBodyHandle,
+    collider: ColliderHandle,
+    /// Mass [kg] and chain now (they change only when ageing).
+    mass: f64,
+    params: ChainParams,
+    /// Sphere-plate impacts so far, and those on a hot plate (each boils off mass) [-].
+    impacts: u64,
+    hot_impacts: u64,
+    /// Why it stopped bouncing, if it did (not for a sphere resting on a cold plate).
+    death: Option<Cause>,
+    /// Its own generator for the fracture hazard (stream n + id): kicks draw the same numbers
+    /// with and without it.
+    fracture_rng: ChaCha8Rng,
     /// Whether rapier's continuous collision detection is on for it (only while it moves a
     /// quarter radius or more per step).
     ccd: bool,
@@ -154,6 +173,18 @@ struct Body {
     resting: bool,
     lost: bool,
     traced: bool,
+}
+
+impl Body {
+    /// Still moving under the world's rules: neither lost, nor fractured, nor boiled away.
+    fn active(&self) -> bool {
+        !self.lost && self.death.is_none()
+    }
+
+    /// Still on the plate (a fractured sphere stays where it broke).
+    fn in_play(&self) -> bool {
+        !self.lost && self.death != Some(Cause::BoiledAway)
+    }
 }
 
 /// Rapier's side of the world.
@@ -177,8 +208,14 @@ pub struct World {
     rapier: Rapier,
     bodies: Vec<Body>,
     levels: Vec<Level>,
-    map: Option<ResponseMap>,
+    map: Option<MapSet>,
     map_source: Option<MapSource>,
+    /// Ageing, if on.
+    ageing: Option<Ageing>,
+    /// Every sphere's radius [m], by id.
+    radii: Vec<f64>,
+    /// Next whole second at which the radii go to the observers (ageing runs) [s].
+    next_radii: f64,
     /// Centres [m] and velocities [m/s] in f64, by sphere id.
     centres: Vec<[f64; 3]>,
     vels: Vec<[f64; 3]>,
@@ -233,6 +270,7 @@ pub fn run_collected(scene: &Scene, opts: &RunOptions) -> Result<RunOutput> {
         summary,
         tracks: collector.tracks,
         impacts: collector.impacts,
+        deaths: collector.deaths,
     })
 }
 
@@ -262,17 +300,11 @@ impl World {
         let traced = &scene.output.trace_spheres;
         let levels = levels(fidelity, n, traced);
         let (map, map_source) = if levels.contains(&Level::Map) {
-            let spec = MapSpec {
-                params,
-                hot: plate.hot,
-                numerics,
-                points: scene.model.map_points,
-                speed_range: scene.model.map_speed_range,
-            };
-            let (map, source) = match &opts.cache_dir {
-                Some(dir) => ResponseMap::cached(dir, &spec)?,
-                None => (ResponseMap::build(&spec)?, MapSource::Built),
-            };
+            let (map, source) = MapSet::load(
+                opts.cache_dir.as_deref(),
+                &scene.map_spec(),
+                &scene.map_masses(),
+            )?;
             (Some(map), Some(source))
         } else {
             (None, None)
@@ -284,11 +316,20 @@ impl World {
         for (id, s) in specs.iter().enumerate() {
             let (x, y) = (s.position[0], s.position[1]);
             let centre = [x, y, plate.surface_height(x, y) + s.position[2] + r];
-            let handle = rapier.add_sphere(centre, s.velocity, &sphere, scene);
+            let (handle, collider) = rapier.add_sphere(centre, s.velocity, &sphere, scene);
             let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
             rng.set_stream(id as u64);
+            let mut fracture_rng = ChaCha8Rng::seed_from_u64(scene.seed);
+            fracture_rng.set_stream((n + id) as u64);
             bodies.push(Body {
                 handle,
+                collider,
+                mass: sphere.mass,
+                params,
+                impacts: 0,
+                hot_impacts: 0,
+                death: None,
+                fracture_rng,
                 ccd: false,
                 held: false,
                 dirty: false,
@@ -316,6 +357,9 @@ impl World {
             levels,
             map,
             map_source,
+            ageing: scene.ageing,
+            radii: vec![r; n],
+            next_radii: 1.0,
             centres: vec![[0.0; 3]; n],
             vels: vec![[0.0; 3]; n],
             prev: vec![(f64::INFINITY, 0.0); n],
@@ -367,7 +411,7 @@ impl World {
             self.sample(observer, 0.0, 0.0)?;
         }
         self.move_bodies();
-        self.start_contacts()?;
+        self.start_contacts(observer)?;
         self.advance_chains()?;
         self.apply_contacts(observer)?;
         self.write_state();
@@ -379,7 +423,7 @@ impl World {
     /// multiples of the track interval, interpolated between the step's start and end.
     fn observe(&mut self, observer: &mut dyn Observer) -> Result<()> {
         for (flag, b) in self.in_play.iter_mut().zip(&self.bodies) {
-            *flag = !b.lost;
+            *flag = b.in_play();
         }
         let t0 = self.t - self.dt;
         observer.step(&Step {
@@ -436,6 +480,10 @@ impl World {
         }
         observer.tracks(ts, &self.rows)?;
         observer.positions(ts, &self.sample_centres)?;
+        if self.ageing.is_some() && ts >= self.next_radii - 1e-12 {
+            observer.radii(ts, &self.radii)?;
+            self.next_radii = ts.floor() + 1.0;
+        }
         self.next_track += 1;
         Ok(())
     }
@@ -456,13 +504,13 @@ impl World {
 
     /// Stage 3: rim walls, spheres lost over the edge, and new contacts: a sphere that crossed
     /// into the plate while approaching starts one at the crossing, solved inside the step.
-    fn start_contacts(&mut self) -> Result<()> {
-        let r = self.sphere.radius();
+    fn start_contacts(&mut self, observer: &mut dyn Observer) -> Result<()> {
         let dt = self.dt;
         let a_grav = [0.0, 0.0, -self.g];
         for i in 0..self.bodies.len() {
+            let r = self.radii[i];
             let b = &mut self.bodies[i];
-            if b.lost {
+            if !b.active() {
                 continue;
             }
             let (c, v) = (&mut self.centres[i], &mut self.vels[i]);
@@ -477,6 +525,13 @@ impl World {
                 if c[2] < -1.0 {
                     b.lost = true;
                     self.rapier.world.bodies[b.handle].set_enabled(false);
+                    observer.death(&DeathRow {
+                        t: self.t,
+                        id: i,
+                        cause: Cause::Lost,
+                        impacts: b.impacts,
+                        mass: b.mass,
+                    })?;
                 }
                 continue;
             }
@@ -501,7 +556,7 @@ impl World {
             let normal = match b.level {
                 Level::Chain => {
                     let mut cfg =
-                        ImpactConfig::from_speed(self.params, self.numerics, speed, self.plate.hot);
+                        ImpactConfig::from_speed(b.params, self.numerics, speed, self.plate.hot);
                     cfg.trace_interval = b.traced.then_some(TRACE_INTERVAL);
                     let run = ImpactRun::start(&cfg).map_err(|e| e.with_step_field("model.dt"))?;
                     Normal::Chain(Box::new(run))
@@ -514,14 +569,14 @@ impl World {
                     if !m.covers(speed) {
                         self.map_extrapolated += 1;
                     }
-                    let (release_speed, contact_time) = m.response(speed);
+                    let (release_speed, contact_time) = m.response(b.mass, speed);
                     Normal::Timed {
                         contact_time,
                         release_speed,
                     }
                 }
                 Level::Restitution => Normal::Timed {
-                    contact_time: self.sphere.hertz_contact_time(speed),
+                    contact_time: b.params.sphere.hertz_contact_time(speed),
                     release_speed: self.scene.model.restitution * speed,
                 },
             };
@@ -569,15 +624,15 @@ impl World {
     /// Stage 5: contacts own the normal motion; finished ones release the sphere with its
     /// kick; resting spheres stay pinned and slide against friction.
     fn apply_contacts(&mut self, observer: &mut dyn Observer) -> Result<()> {
-        let r = self.sphere.radius();
         let (dt, g, t) = (self.dt, self.g, self.t);
         let a_grav = [0.0, 0.0, -g];
         let kicks = self.scene.kicks;
         let friction = self.scene.contact.friction;
         let planar = self.scene.dimensions == 2;
         for i in 0..self.bodies.len() {
+            let r = self.radii[i];
             let b = &mut self.bodies[i];
-            if b.lost {
+            if !b.active() {
                 continue;
             }
             let c = self.centres[i];
@@ -630,7 +685,7 @@ impl World {
                 vt_out = add(vt_out, add(scale(e1, sigma * k1), scale(e2, sigma * k2)));
             }
             let (v_in, start) = (contact.v_in, contact.start);
-            let done = contact.finish(self.sphere.mass)?;
+            let done = contact.finish(b.mass)?;
             let row = ImpactRow {
                 t: start,
                 id: i,
@@ -638,14 +693,64 @@ impl World {
                 v_out: state.release_speed,
                 energy_change: done.energy_change,
                 contact_time: done.contact_time,
-                mass: self.sphere.mass,
+                mass: b.mass,
             };
             observer.impact(&row)?;
             if b.traced && !done.trace.is_empty() {
                 observer.chain_trace(i, &done.trace)?;
             }
             self.impacts += 1;
+            b.impacts += 1;
             self.bounce_height_sum += row.v_out * row.v_out / (2.0 * g);
+            let mut r = r;
+            if let Some(ageing) = self.ageing {
+                if self.plate.hot && ageing.mass_loss > 0.0 {
+                    b.hot_impacts += 1;
+                    // M - n dm, not repeated subtraction: exact to round-off after any n.
+                    let mass = self.sphere.mass - b.hot_impacts as f64 * ageing.mass_loss;
+                    if mass < ageing.min_mass_fraction * self.sphere.mass {
+                        b.death = Some(Cause::BoiledAway);
+                        self.rapier.world.bodies[b.handle].set_enabled(false);
+                        observer.death(&DeathRow {
+                            t,
+                            id: i,
+                            cause: Cause::BoiledAway,
+                            impacts: b.impacts,
+                            mass,
+                        })?;
+                        continue;
+                    }
+                    b.mass = mass;
+                    b.params = self.params.with_mass(mass);
+                    r = b.params.sphere.radius();
+                    self.radii[i] = r;
+                    let collider = &mut self.rapier.world.colliders[b.collider];
+                    collider.set_shape(SharedShape::ball(r as f32));
+                    collider.set_mass(mass as f32);
+                }
+                if let Some(k) = ageing.fracture_mean_impacts
+                    && b.fracture_rng.random::<f64>() < 1.0 / k
+                {
+                    // Broken, it lies where it landed and sticks (Supplementary Video 1,
+                    // part 2): a fixed obstacle from now on.
+                    b.death = Some(Cause::Fracture);
+                    let p = self.plate.place(c, r, 0.0);
+                    self.centres[i] = p;
+                    self.vels[i] = [0.0; 3];
+                    let body = &mut self.rapier.world.bodies[b.handle];
+                    body.set_translation(Vector::new(p[0] as f32, p[1] as f32, p[2] as f32), true);
+                    body.set_linvel(Vector::ZERO, true);
+                    body.set_body_type(RigidBodyType::Fixed, true);
+                    observer.death(&DeathRow {
+                        t,
+                        id: i,
+                        cause: Cause::Fracture,
+                        impacts: b.impacts,
+                        mass: b.mass,
+                    })?;
+                    continue;
+                }
+            }
             // At rest once the rebound is below 0.1 mm, unless the hot plate is pumping it up.
             let release = state.release_speed;
             let gaining = self.plate.hot && release >= v_in;
@@ -666,11 +771,11 @@ impl World {
     /// for the spheres fast enough to need it.
     fn write_state(&mut self) {
         let planar = self.scene.dimensions == 2;
-        let quarter_radius = 0.25 * self.sphere.radius();
         for (i, b) in self.bodies.iter_mut().enumerate() {
-            if b.lost {
+            if !b.active() {
                 continue;
             }
+            let quarter_radius = 0.25 * self.radii[i];
             let body = &mut self.rapier.world.bodies[b.handle];
             // A sphere held by the plate (in contact or resting) does not give way to a free
             // one: rapier treats it as infinitely heavy in their collision.
@@ -707,9 +812,8 @@ impl World {
     }
 
     fn remember_gaps(&mut self) {
-        let r = self.sphere.radius();
         for i in 0..self.bodies.len() {
-            let (gap, nrm) = self.plate.gap_and_normal(self.centres[i], r);
+            let (gap, nrm) = self.plate.gap_and_normal(self.centres[i], self.radii[i]);
             self.prev[i] = (gap, dot(self.vels[i], nrm));
         }
     }
@@ -743,8 +847,22 @@ impl World {
             map_from_cache: self.map_source.as_ref().map(|s| *s == MapSource::Cache),
             map_source: self.map_source.clone(),
             map_extrapolated: self.map_extrapolated,
-            resting: self.bodies.iter().filter(|b| b.resting && !b.lost).count(),
+            resting: self
+                .bodies
+                .iter()
+                .filter(|b| b.resting && b.active())
+                .count(),
             lost: self.bodies.iter().filter(|b| b.lost).count(),
+            fractured: self
+                .bodies
+                .iter()
+                .filter(|b| b.death == Some(Cause::Fracture))
+                .count(),
+            boiled_away: self
+                .bodies
+                .iter()
+                .filter(|b| b.death == Some(Cause::BoiledAway))
+                .count(),
             interrupted,
             steps: self.steps,
             wall_seconds,
@@ -772,7 +890,7 @@ impl Rapier {
         velocity: [f64; 3],
         sphere: &Sphere,
         scene: &Scene,
-    ) -> RigidBodyHandle {
+    ) -> (RigidBodyHandle, ColliderHandle) {
         let locked = if scene.dimensions == 2 {
             LockedAxes::TRANSLATION_LOCKED_Y
         } else {
@@ -795,13 +913,13 @@ impl Rapier {
             .mass(sphere.mass as f32)
             .restitution(scene.contact.restitution as f32)
             .friction(scene.contact.friction as f32);
-        self.world.insert(body, collider).0
+        self.world.insert(body, collider)
     }
 
     /// Adds `a * h` [m/s] to the velocity of every sphere still in play.
     fn kick(&mut self, bodies: &[Body], h: f64, a: [f64; 3]) {
         for b in bodies {
-            if b.lost {
+            if !b.active() {
                 continue;
             }
             let body = &mut self.world.bodies[b.handle];

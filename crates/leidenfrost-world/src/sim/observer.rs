@@ -45,6 +45,33 @@ pub struct ImpactRow {
     pub mass: f64,
 }
 
+/// Why a sphere stopped bouncing.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Cause {
+    /// The empirical fracture hazard (`ageing.fracture_mean_impacts`): it lies where it broke.
+    Fracture,
+    /// It shrank below `ageing.min_mass_fraction` of its mass and left the plate.
+    BoiledAway,
+    /// It flew over the plate's edge and fell.
+    Lost,
+}
+
+/// One row of the deaths table: a sphere stops bouncing.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct DeathRow {
+    /// Time [s].
+    pub t: f64,
+    /// Sphere id.
+    pub id: usize,
+    /// Why.
+    pub cause: Cause,
+    /// Its sphere-plate impacts up to then [-].
+    pub impacts: u64,
+    /// Its mass then [kg].
+    pub mass: f64,
+}
+
 /// Chain detail of a traced sphere: (t [s], gap [m], pressure [Pa]).
 pub type ChainSample = (f64, f64, f64);
 
@@ -127,6 +154,17 @@ pub trait Observer {
     fn chain_trace(&mut self, _id: usize, _samples: &[ChainSample]) -> Result<()> {
         Ok(())
     }
+
+    /// A sphere stopped bouncing (fracture, boiled away, lost over the edge).
+    fn death(&mut self, _row: &DeathRow) -> Result<()> {
+        Ok(())
+    }
+
+    /// Every sphere's radius by id [m] at time `t` [s], for spheres that shrink: at the first
+    /// track sample of every simulated second of an ageing run.
+    fn radii(&mut self, _t: f64, _radii: &[f64]) -> Result<()> {
+        Ok(())
+    }
 }
 
 /// Observes nothing.
@@ -158,6 +196,48 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.chain_trace(id, samples)?;
         self.1.chain_trace(id, samples)
     }
+
+    fn death(&mut self, row: &DeathRow) -> Result<()> {
+        self.0.death(row)?;
+        self.1.death(row)
+    }
+
+    fn radii(&mut self, t: f64, radii: &[f64]) -> Result<()> {
+        self.0.radii(t, radii)?;
+        self.1.radii(t, radii)
+    }
+}
+
+/// Every observer of the list, in order (as `Vec<&mut dyn Observer>` for outputs chosen at run
+/// time).
+impl<O: Observer> Observer for Vec<O> {
+    fn step(&mut self, step: &Step<'_>) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.step(step))
+    }
+
+    fn tracks(&mut self, t: f64, rows: &[TrackRow]) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.tracks(t, rows))
+    }
+
+    fn positions(&mut self, t: f64, centres: &[[f64; 3]]) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.positions(t, centres))
+    }
+
+    fn impact(&mut self, row: &ImpactRow) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.impact(row))
+    }
+
+    fn chain_trace(&mut self, id: usize, samples: &[ChainSample]) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.chain_trace(id, samples))
+    }
+
+    fn death(&mut self, row: &DeathRow) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.death(row))
+    }
+
+    fn radii(&mut self, t: f64, radii: &[f64]) -> Result<()> {
+        self.iter_mut().try_for_each(|o| o.radii(t, radii))
+    }
 }
 
 impl<O: Observer + ?Sized> Observer for &mut O {
@@ -180,15 +260,25 @@ impl<O: Observer + ?Sized> Observer for &mut O {
     fn chain_trace(&mut self, id: usize, samples: &[ChainSample]) -> Result<()> {
         (**self).chain_trace(id, samples)
     }
+
+    fn death(&mut self, row: &DeathRow) -> Result<()> {
+        (**self).death(row)
+    }
+
+    fn radii(&mut self, t: f64, radii: &[f64]) -> Result<()> {
+        (**self).radii(t, radii)
+    }
 }
 
-/// Keeps every track row and impact in memory.
+/// Keeps every track row, impact and death in memory.
 #[derive(Debug, Clone, Default)]
 pub struct Collector {
     /// Track samples, in time order.
     pub tracks: Vec<TrackRow>,
     /// Impacts, in the order they ended.
     pub impacts: Vec<ImpactRow>,
+    /// Deaths, in time order.
+    pub deaths: Vec<DeathRow>,
 }
 
 impl Observer for Collector {
@@ -199,6 +289,11 @@ impl Observer for Collector {
 
     fn impact(&mut self, row: &ImpactRow) -> Result<()> {
         self.impacts.push(*row);
+        Ok(())
+    }
+
+    fn death(&mut self, row: &DeathRow) -> Result<()> {
+        self.deaths.push(*row);
         Ok(())
     }
 }
