@@ -7,7 +7,7 @@
 //! The crowd is `crowd.toml`'s density (500 spheres on a square of half-side 0.6 m) at N spheres:
 //! half-side 0.6 sqrt(N / 500) m, a 10 cm rim (above the bounces: the count stays), bottoms 1-4 cm
 //! up. It prints one Markdown row: wall
-//! time per simulated second of the bare rapier world (the same spheres, plate, rim and step, rapier
+//! time (and process CPU time) per simulated second of the bare rapier world (the same spheres, plate, rim and step, rapier
 //! resolving every contact), of the world at the fidelity asked for (with the rerun recording if
 //! `--rrd`, written to the system's temporary folder), their ratio, and the process's peak
 //! resident memory.
@@ -28,6 +28,20 @@ fn peak_rss_mb() -> f64 {
             })
         })
         .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+/// CPU time of the whole process so far [s] (utime + stime of /proc/self/stat, at the kernel's
+/// 100 Hz clock): on a shared machine it moves less with the neighbours' load than wall time.
+fn process_cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            // Fields after the command's closing parenthesis; utime and stime are 14 and 15.
+            let rest = &s[s.rfind(')')? + 2..];
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
 }
 
 fn main() -> leidenfrost::Result<()> {
@@ -53,7 +67,9 @@ fn main() -> leidenfrost::Result<()> {
     scene.fidelity = fidelity;
 
     let mut bare = BareWorld::new(&scene)?;
+    let cpu0 = process_cpu_seconds();
     let bare_wall = bare.run_for(duration);
+    let bare_cpu = process_cpu_seconds() - cpu0;
 
     let opts = RunOptions {
         cache_dir: Some(std::env::temp_dir().join("leidenfrost-example-cache")),
@@ -65,6 +81,7 @@ fn main() -> leidenfrost::Result<()> {
         short.duration = scene.world_step;
         run(&short, &opts, &mut ())?;
     }
+    let cpu1 = process_cpu_seconds();
     let summary = if record {
         let path = std::env::temp_dir().join(format!("leidenfrost-scaling-{n}.rrd"));
         let radii = vec![scene.sphere.radius(); n];
@@ -75,13 +92,17 @@ fn main() -> leidenfrost::Result<()> {
     } else {
         run(&scene, &opts, &mut ())?
     };
+    let world_cpu = (process_cpu_seconds() - cpu1) / summary.duration;
     let world = summary.wall_seconds / summary.duration;
     let base = bare_wall / duration;
+    let base_cpu = bare_cpu / duration;
     println!(
-        "| {n} | {} | {} | {base:.4} | {world:.4} | {:.2} | {:.2} | {:.0} |",
+        "| {n} | {} | {} | {base:.4} | {world:.4} | {:.2} | {base_cpu:.3} | {world_cpu:.3} | {:.2} | \
+         {:.2} | {:.0} |",
         fidelity.name(),
         if record { "yes" } else { "no" },
         world / base,
+        world_cpu / base_cpu,
         1.0 / world,
         peak_rss_mb()
     );

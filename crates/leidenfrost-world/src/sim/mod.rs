@@ -4,9 +4,14 @@
 //! [`World`] holds a run's state and advances it one world step at a time, stage by stage
 //! ([`World::step`]); [`run`] drives it to the end and reports to an [`Observer`].
 //!
-//! Gravity is applied by the world as half kicks around each rapier step (rapier runs without
-//! gravity), which makes free flights exact parabolas: velocity Verlet instead of rapier's
-//! symplectic Euler, whose position lags by g dt t / 2 and would bias impact speeds by ~1 %.
+//! Gravity is rapier's, with its velocities read as lagging ones: rapier integrates in k
+//! substeps (v += g dt/k, then x += v dt/k), so a step moves x by v dt + g dt^2 (k+1)/(2k). Taking
+//! the true velocity as rapier's less g dt/(2k) (and storing one written back as the true one
+//! plus g dt/(2k)) makes that v dt + g dt^2/2 with v at the step's start and the new velocity
+//! v + g dt: free flights are exact parabolas (velocity Verlet; test). Read as it is, rapier's
+//! velocity lags the position by ~g dt t / 2 and biased impact speeds by ~1 %. A sphere in free
+//! flight is never touched by the coupling (no user changes for rapier to process), which
+//! matters for crowds.
 
 mod contact;
 mod observer;
@@ -190,6 +195,9 @@ impl Body {
 /// Rapier's side of the world.
 struct Rapier {
     world: PhysicsWorld,
+    /// How far rapier's stored vertical velocity lies above the true one, g dt / (2 k) for k
+    /// solver substeps [m/s] (see the module docs).
+    lag: f64,
 }
 
 /// A run in progress.
@@ -310,7 +318,7 @@ impl World {
             (None, None)
         };
 
-        let mut rapier = Rapier::new(dt, sphere.diameter);
+        let mut rapier = Rapier::new(dt, sphere.diameter, g);
         let r = sphere.radius();
         let mut bodies = Vec::with_capacity(n);
         for (id, s) in specs.iter().enumerate() {
@@ -488,14 +496,11 @@ impl World {
         Ok(())
     }
 
-    /// Stage 2: a half kick of gravity, rapier's drift and sphere-sphere collisions, a half kick.
+    /// Stage 2: rapier's step: gravity, drift and sphere-sphere collisions.
     fn move_bodies(&mut self) {
         self.prev_centres.copy_from_slice(&self.centres);
         self.prev_vels.copy_from_slice(&self.vels);
-        let a = [0.0, 0.0, -self.g];
-        self.rapier.kick(&self.bodies, 0.5 * self.dt, a);
         self.rapier.world.step();
-        self.rapier.kick(&self.bodies, 0.5 * self.dt, a);
         self.steps += 1;
         self.t = self.steps as f64 * self.dt;
         self.progress.inc(1);
@@ -771,21 +776,26 @@ impl World {
     /// for the spheres fast enough to need it.
     fn write_state(&mut self) {
         let planar = self.scene.dimensions == 2;
+        let lag = self.rapier.lag;
         for (i, b) in self.bodies.iter_mut().enumerate() {
             if !b.active() {
                 continue;
             }
-            let quarter_radius = 0.25 * self.radii[i];
-            let body = &mut self.rapier.world.bodies[b.handle];
             // A sphere held by the plate (in contact or resting) does not give way to a free
             // one: rapier treats it as infinitely heavy in their collision.
             let held = b.contact.is_some() || b.resting;
+            let (c, v) = (self.centres[i], self.vels[i]);
+            let quarter_radius = 0.25 * self.radii[i];
+            let fast = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() * self.dt > quarter_radius;
+            // Touch rapier's body only for a change: a free flight is rapier's own.
+            if held == b.held && fast == b.ccd && !b.dirty {
+                continue;
+            }
+            let body = &mut self.rapier.world.bodies[b.handle];
             if held != b.held {
                 body.set_dominance_group(if held { 1 } else { 0 });
                 b.held = held;
             }
-            let (c, v) = (self.centres[i], self.vels[i]);
-            let fast = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() * self.dt > quarter_radius;
             if fast != b.ccd {
                 body.enable_ccd(fast);
                 b.ccd = fast;
@@ -797,17 +807,26 @@ impl World {
             let y = if planar { 0.0 } else { c[1] };
             let vy = if planar { 0.0 } else { v[1] };
             body.set_translation(Vector::new(c[0] as f32, y as f32, c[2] as f32), true);
-            body.set_linvel(Vector::new(v[0] as f32, vy as f32, v[2] as f32), true);
+            body.set_linvel(
+                Vector::new(v[0] as f32, vy as f32, (v[2] + lag) as f32),
+                true,
+            );
         }
     }
 
+    /// Centres and velocities from rapier, its velocities less its lag (see the module docs).
     fn read_state(&mut self) {
+        let lag = self.rapier.lag;
         for (i, b) in self.bodies.iter().enumerate() {
             let body = &self.rapier.world.bodies[b.handle];
             let p = body.translation();
-            let u = body.linvel();
             self.centres[i] = [p.x as f64, p.y as f64, p.z as f64];
-            self.vels[i] = [u.x as f64, u.y as f64, u.z as f64];
+            self.vels[i] = if body.is_dynamic() {
+                let u = body.linvel();
+                [u.x as f64, u.y as f64, u.z as f64 - lag]
+            } else {
+                [0.0; 3]
+            };
         }
     }
 
@@ -872,15 +891,19 @@ impl World {
 }
 
 impl Rapier {
-    /// A world of spheres only, without gravity (the coupling applies it) and without the plate
+    /// A world of spheres only, with gravity `g` [m/s^2] along -z, without the plate
     /// (the coupling owns every sphere-plate contact), with rapier's tolerances at the scale of
     /// the spheres: its default length unit of a metre fattens every sphere's broad-phase box by
     /// 4 cm, which for 1.5 cm spheres makes ~10 candidate pairs per sphere instead of ~0.2.
-    fn new(dt: f64, diameter: f64) -> Rapier {
+    fn new(dt: f64, diameter: f64, g: f64) -> Rapier {
         let mut world = PhysicsWorld::new();
-        world.gravity = Vector::ZERO;
+        world.gravity = Vector::new(0.0, 0.0, -g as f32);
         world.integration_parameters = rapier_parameters(dt, diameter);
-        Rapier { world }
+        let substeps = world.integration_parameters.num_solver_iterations.max(1) as f64;
+        Rapier {
+            world,
+            lag: g * dt / (2.0 * substeps),
+        }
     }
 
     /// Adds a sphere with its centre at `centre` [m] moving at `velocity` [m/s].
@@ -902,10 +925,11 @@ impl Rapier {
                 centre[1] as f32,
                 centre[2] as f32,
             ))
+            // Stored with rapier's lag (see the module docs).
             .linvel(Vector::new(
                 velocity[0] as f32,
                 velocity[1] as f32,
-                velocity[2] as f32,
+                (velocity[2] + self.lag) as f32,
             ))
             .locked_axes(locked)
             .can_sleep(false);
@@ -914,25 +938,6 @@ impl Rapier {
             .restitution(scene.contact.restitution as f32)
             .friction(scene.contact.friction as f32);
         self.world.insert(body, collider)
-    }
-
-    /// Adds `a * h` [m/s] to the velocity of every sphere still in play.
-    fn kick(&mut self, bodies: &[Body], h: f64, a: [f64; 3]) {
-        for b in bodies {
-            if !b.active() {
-                continue;
-            }
-            let body = &mut self.world.bodies[b.handle];
-            let v = body.linvel();
-            body.set_linvel(
-                Vector::new(
-                    v.x + (a[0] * h) as f32,
-                    v.y + (a[1] * h) as f32,
-                    v.z + (a[2] * h) as f32,
-                ),
-                true,
-            );
-        }
     }
 }
 
@@ -1007,4 +1012,41 @@ fn tangent_basis(n: [f64; 3]) -> ([f64; 3], [f64; 3]) {
         n[0] * e1[1] - n[1] * e1[0],
     ];
     (e1, e2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sphere in rapier's free flight, read as the world reads it, follows the exact parabola
+    /// (to f32 round-off), which the world's impact speeds rely on.
+    #[test]
+    fn rapier_free_flight_read_with_the_lag_is_the_exact_parabola() {
+        for (g, dt) in [(9.8, 1e-3), (1.62, 1e-3), (9.8, 2e-4)] {
+            let mut r = Rapier::new(dt, 0.015, g);
+            let (z0, v0) = (0.5, 1.2);
+            let scene = Scene::default();
+            let (h, _) = r.add_sphere([0.0, 0.0, z0], [0.3, 0.0, v0], &scene.sphere, &scene);
+            let steps = 300;
+            for _ in 0..steps {
+                r.world.step();
+            }
+            let t = steps as f64 * dt;
+            let b = &r.world.bodies[h];
+            let z = b.translation().z as f64;
+            let vz = b.linvel().z as f64 - r.lag;
+            let (z_exact, vz_exact) = (z0 + v0 * t - 0.5 * g * t * t, v0 - g * t);
+            // f32 positions over 1200 substeps: ~1e-5 m of round-off; a wrong lag (g dt/2) would be
+            // 1e-4 m off.
+            assert!(
+                (z - z_exact).abs() < 1e-5,
+                "g {g}, dt {dt}: z {z} vs {z_exact}"
+            );
+            assert!(
+                (vz - vz_exact).abs() < 2e-5,
+                "g {g}, dt {dt}: vz {vz} vs {vz_exact}"
+            );
+            assert!((b.translation().x as f64 - 0.3 * t).abs() < 1e-6);
+        }
+    }
 }
