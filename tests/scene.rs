@@ -18,6 +18,9 @@ const BUNDLED: [&str; 6] = [
     concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/lifetime.toml"),
 ];
 
+/// Ensemble plans bundled beside the scenes (`leidenfrost ensemble`).
+const PLANS: [&str; 1] = [concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/ensemble.toml")];
+
 fn load(name: &str) -> Scene {
     let path = BUNDLED
         .iter()
@@ -64,9 +67,19 @@ fn every_bundled_scene_loads() {
             .filter(|p| p.ends_with(".toml"))
             .collect();
     in_folder.sort();
-    let mut listed: Vec<String> = BUNDLED.iter().map(|p| p.to_string()).collect();
+    let mut listed: Vec<String> = BUNDLED
+        .iter()
+        .chain(&PLANS)
+        .map(|p| p.to_string())
+        .collect();
     listed.sort();
     assert_eq!(in_folder, listed);
+    for path in PLANS {
+        let plan = leidenfrost::world::ensemble::load_plan(Path::new(path))
+            .unwrap_or_else(|e| panic!("{path}: {e}"));
+        assert_eq!(plan.members.len(), 4, "{path}");
+        assert!(plan.members.iter().all(|m| m.scene.duration <= 5.0));
+    }
     for path in BUNDLED {
         let scene = load_scene(Path::new(path)).unwrap_or_else(|e| panic!("{path}: {e}"));
         assert!(scene.sphere_count() >= 1, "{path}");

@@ -2,6 +2,8 @@
 //! (the paper's parameters, the studies' presets); no physics lives here.
 
 mod bounce;
+mod ensemble;
+mod parts;
 pub mod progress;
 mod run;
 mod single;
@@ -56,6 +58,13 @@ pub enum Command {
     /// Check a scene's response maps against the live chain where interpolation errs most:
     /// midway between tabulated speeds, and between tabulated masses for ageing spheres.
     MapError(run::MapErrorArgs),
+    /// Run an ensemble plan's members (a base scene, the keys to vary, seeds), each into its
+    /// own directory, whole or not at all; `--shard K/N` (or a Slurm array task) runs a share,
+    /// and complete members are skipped, so a rerun resumes.
+    Ensemble(ensemble::EnsembleArgs),
+    /// Merge an ensemble directory: one row per member (parameters, run summary, track
+    /// statistics) and per-parameter-point means and standard errors over seeds.
+    Merge(ensemble::MergeArgs),
 }
 
 /// Runs the parsed command; `m` holds the subcommand's matches (to tell given flags from
@@ -75,6 +84,8 @@ pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
         Command::Render(a) => tracks::render(a),
         Command::CalibrateKicks(a) => tracks::calibrate_kicks(a),
         Command::MapError(a) => run::map_error(a),
+        Command::Ensemble(a) => ensemble::ensemble(a),
+        Command::Merge(a) => ensemble::merge(a),
     }
 }
 

@@ -1,5 +1,6 @@
 //! Single-impact commands: impact, sweep, calibrate-kappa, converge, tradeoff, calibrate-alpha.
 
+use super::parts::ShardArgs;
 use super::{ModelArgs, NumericsArgs, flag_named, print, refuse_given};
 use clap::{ArgMatches, Args};
 use leidenfrost::analysis::spectrum;
@@ -46,6 +47,9 @@ pub struct ImpactArgs {
     #[arg(long)]
     json: bool,
 }
+
+/// Why a shard writes nothing but its part.
+const SHARD_ONLY: &str = "a shard writes only its part file; give the outputs to the run that merges the parts with --parts";
 
 pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
     refuse_given(m, &["youngs_modulus"], NO_HERTZ)?;
@@ -106,7 +110,7 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
                 if r.hot { "hot" } else { "cold" },
                 r.drop_height,
                 r.n,
-                r.stepper,
+                r.stepper.name(),
                 r.dt,
                 r.steps,
                 r.wall_seconds,
@@ -152,12 +156,17 @@ pub struct SweepArgs {
     /// and 5) to this PNG.
     #[arg(long)]
     hertz_plot: Option<PathBuf>,
+    #[command(flatten)]
+    shard: ShardArgs,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
 }
 
 pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
+    if a.shard.is_shard() {
+        refuse_given(m, &["out", "plot", "hertz_plot", "json"], SHARD_ONLY)?;
+    }
     let mut out = Outputs::new();
     for (flag, p) in [
         ("--out", &a.out),
@@ -176,7 +185,11 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
         points: a.points,
     };
     let heights = plan.heights().map_err(flag_named)?;
-    let points = studies::sweep(&params, &num, &heights).map_err(flag_named)?;
+    let runs = studies::sweep_runs(&params, &heights);
+    let Some(results) = a.shard.execute("sweep", &num, &runs).map_err(flag_named)? else {
+        return Ok(());
+    };
+    let points = studies::sweep_points(&params, &results);
     let eq = studies::equilibrium_height(&points);
     let crossings = studies::crossings(&points);
     if let Some(path) = &a.out {
@@ -245,6 +258,8 @@ pub struct CalibrateArgs {
     /// Draw Supp. Fig. 5b-c to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
+    #[command(flatten)]
+    shard: ShardArgs,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -256,6 +271,9 @@ pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
         &["kappa"],
         "it tries the kappas of --kappa-from, --kappa-to and --kappas",
     )?;
+    if a.shard.is_shard() {
+        refuse_given(m, &["plot", "json"], SHARD_ONLY)?;
+    }
     let mut out = Outputs::new();
     if let Some(p) = &a.plot {
         out.check("--plot", p)?;
@@ -271,7 +289,15 @@ pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
     };
     let kappas = plan.kappa_grid().map_err(flag_named)?;
     let heights = plan.height_grid().map_err(flag_named)?;
-    let points = studies::calibrate_kappa(&params, &num, &kappas, &heights).map_err(flag_named)?;
+    let runs = studies::kappa_runs(&params, &kappas, &heights);
+    let Some(results) = a
+        .shard
+        .execute("calibrate-kappa", &num, &runs)
+        .map_err(flag_named)?
+    else {
+        return Ok(());
+    };
+    let points = studies::kappa_points(&params, &kappas, &heights, &results);
     let best = studies::best_kappa(&points);
     let hertz: Vec<f64> = heights
         .iter()

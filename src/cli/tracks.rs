@@ -77,7 +77,7 @@ impl CameraArgs {
 }
 
 /// Where the centres move for the statistics: the plate less a sphere radius.
-fn arena_of(scene: &Scene) -> Arena {
+pub(super) fn arena_of(scene: &Scene) -> Arena {
     let inner = scene.plate.radius - scene.sphere.radius();
     let wall = scene.plate.rim_height > 0.0;
     match scene.plate.shape {

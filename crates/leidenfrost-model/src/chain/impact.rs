@@ -4,7 +4,7 @@ use super::{Chain, ChainParams, Event, Numerics, Stepper};
 use crate::analysis::spectrum;
 use crate::error::{Error, Result, check_range};
 use crate::material::impact_speed;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// How to run one impact.
@@ -103,7 +103,7 @@ pub struct TraceRow {
 }
 
 /// What one impact measured (SI units).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ImpactResult {
     /// Drop height H [m] the impact stands for.
     pub drop_height: f64,
@@ -146,8 +146,8 @@ pub struct ImpactResult {
     pub dt: f64,
     /// Times an automatic step was halved after the chain stiffened beyond its limit [-].
     pub dt_halvings: u32,
-    /// Stepper name.
-    pub stepper: &'static str,
+    /// Stepper (its name in the JSON).
+    pub stepper: Stepper,
     /// Number of masses.
     pub n: usize,
     /// Hot plate?
@@ -526,7 +526,7 @@ impl ImpactRun {
             steps: self.steps,
             dt,
             dt_halvings: self.dt_halvings,
-            stepper: cfg.numerics.stepper.name(),
+            stepper: cfg.numerics.stepper,
             n: p.n,
             hot: cfg.hot,
             wall_seconds: self.start.elapsed().as_secs_f64(),

@@ -24,6 +24,30 @@ pub fn impact(
 
 /// Runs independent impacts (parameters, drop height, hot?) in parallel, reporting progress as
 /// `what`; results in the order given.
+/// A study's impacts: (parameters, drop height [m], hot plate), in the study's order.
+pub type ImpactRuns = Vec<(ChainParams, f64, bool)>;
+
+/// Runs every impact of `runs` in parallel, results in the order of `runs`.
+pub fn run_impacts(
+    what: &str,
+    num: &Numerics,
+    runs: &[(ChainParams, f64, bool)],
+) -> Result<Vec<ImpactResult>> {
+    run_all(what, num, runs)
+}
+
+/// Runs the impacts of `runs` that are `shard`'s (index mod N = K), each with its index.
+pub fn run_shard(
+    what: &str,
+    num: &Numerics,
+    runs: &[(ChainParams, f64, bool)],
+    shard: crate::grid::Shard,
+) -> Result<Vec<(usize, ImpactResult)>> {
+    let mine: Vec<usize> = (0..runs.len()).filter(|&i| shard.holds(i)).collect();
+    let picked: Vec<(ChainParams, f64, bool)> = mine.iter().map(|&i| runs[i]).collect();
+    Ok(mine.into_iter().zip(run_all(what, num, &picked)?).collect())
+}
+
 fn run_all(
     what: &str,
     num: &Numerics,
@@ -70,13 +94,22 @@ pub struct SweepPoint {
 
 /// Fig. 4d: cold and hot impacts over `heights`, in parallel.
 pub fn sweep(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Result<Vec<SweepPoint>> {
-    let runs: Vec<(ChainParams, f64, bool)> = heights
+    let results = run_all("sweep: impacts", num, &sweep_runs(params, heights))?;
+    Ok(sweep_points(params, &results))
+}
+
+/// The impacts of [`sweep`]: cold then hot at each height.
+pub fn sweep_runs(params: &ChainParams, heights: &[f64]) -> ImpactRuns {
+    heights
         .iter()
         .flat_map(|&h| [(*params, h, false), (*params, h, true)])
-        .collect();
-    let results = run_all("sweep: impacts", num, &runs)?;
+        .collect()
+}
+
+/// [`sweep`]'s points from the results of [`sweep_runs`], in order.
+pub fn sweep_points(params: &ChainParams, results: &[ImpactResult]) -> Vec<SweepPoint> {
     let mg = params.sphere.mass * params.gravity;
-    Ok(results
+    results
         .chunks(2)
         .map(|pair| {
             let (cold, hot) = (&pair[0], &pair[1]);
@@ -99,7 +132,7 @@ pub fn sweep(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Result<Ve
                     .hertz_contact_time(impact_speed(cold.drop_height, params.gravity)),
             }
         })
-        .collect())
+        .collect()
 }
 
 /// Lowest drop height [m] where the injection curve falls below the loss curve, linearly
@@ -152,15 +185,30 @@ pub fn calibrate_kappa(
     kappas: &[f64],
     heights: &[f64],
 ) -> Result<Vec<KappaPoint>> {
-    let runs: Vec<(ChainParams, f64, bool)> = kappas
+    let runs = kappa_runs(params, kappas, heights);
+    let results = run_all("calibrate-kappa: impacts", num, &runs)?;
+    Ok(kappa_points(params, kappas, heights, &results))
+}
+
+/// The impacts of [`calibrate_kappa`]: cold, every height for each kappa.
+pub fn kappa_runs(params: &ChainParams, kappas: &[f64], heights: &[f64]) -> ImpactRuns {
+    kappas
         .iter()
         .flat_map(|&kappa| {
             let p = ChainParams { kappa, ..*params };
             heights.iter().map(move |&h| (p, h, false))
         })
-        .collect();
-    let results = run_all("calibrate-kappa: impacts", num, &runs)?;
-    Ok(kappas
+        .collect()
+}
+
+/// [`calibrate_kappa`]'s points from the results of [`kappa_runs`], in order.
+pub fn kappa_points(
+    params: &ChainParams,
+    kappas: &[f64],
+    heights: &[f64],
+    results: &[ImpactResult],
+) -> Vec<KappaPoint> {
+    kappas
         .iter()
         .zip(results.chunks(heights.len()))
         .map(|(&kappa, rs)| {
@@ -181,7 +229,7 @@ pub fn calibrate_kappa(
                 contact_times: rs.iter().map(|r| r.contact_time).collect(),
             }
         })
-        .collect())
+        .collect()
 }
 
 /// The kappa of least residual, refined by a parabola through it and its neighbours [N].
