@@ -395,6 +395,33 @@ fn bad_plans_shards_and_directories_are_refused_and_nothing_complete_is_lost() {
         "{e}"
     );
     std::fs::write(&summary, &text).unwrap();
+    // A member of another crate version: refused unless asked for.
+    let manifest = m1.join("member.json");
+    let original = std::fs::read_to_string(&manifest).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&original).unwrap();
+    v["version"] = serde_json::json!("0.0.1");
+    std::fs::write(&manifest, v.to_string()).unwrap();
+    let e = refused(&["merge", out_s]);
+    assert!(
+        e.contains("one crate version") && e.contains("0.0.1"),
+        "{e}"
+    );
+    let merged_elsewhere = d.join("mixed.csv");
+    ok(&[
+        "merge",
+        out_s,
+        "--allow-mixed-versions",
+        "--out",
+        merged_elsewhere.to_str().unwrap(),
+    ]);
+    let mixed = std::fs::read_to_string(&merged_elsewhere).unwrap();
+    assert!(
+        mixed.contains(",0.0.1,") && mixed.lines().count() == 3,
+        "{mixed}"
+    );
+    std::fs::remove_file(&merged_elsewhere).unwrap();
+    std::fs::remove_file(d.join("mixed_points.csv")).unwrap();
+    std::fs::write(&manifest, &original).unwrap();
     std::fs::create_dir(out.join("members/stray")).unwrap();
     let e = refused(&["merge", out_s]);
     assert!(e.contains("stray"), "{e}");
