@@ -6,11 +6,10 @@
 //!
 //! The crowd is `crowd.toml`'s density (500 spheres on a square of half-side 0.6 m) at N spheres:
 //! half-side 0.6 sqrt(N / 500) m, a 10 cm rim (above the bounces: the count stays), bottoms 1-4 cm
-//! up. It prints one Markdown row: wall
-//! time (and process CPU time) per simulated second of the bare rapier world (the same spheres, plate, rim and step, rapier
-//! resolving every contact), of the world at the fidelity asked for (with the rerun recording if
-//! `--rrd`, written to the system's temporary folder), their ratio, and the process's peak
-//! resident memory.
+//! up. It prints one Markdown row: wall time (and process CPU time) per simulated second of the
+//! bare rapier world (the same spheres, plate, rim and step, rapier resolving every contact), of
+//! the world at the fidelity asked for (with the rerun recording if `--rrd`, written to the
+//! system's temporary folder), their ratio, and the process's peak resident memory.
 
 use leidenfrost::output::recording::Recorder;
 use leidenfrost::world::baseline::BareWorld;
