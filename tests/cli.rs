@@ -393,7 +393,7 @@ fn run_writes_its_outputs_and_refuses_bad_scenes() {
 }
 
 #[test]
-fn ctrl_c_ends_the_run_with_a_complete_recording() {
+fn ctrl_c_ends_the_run_with_a_complete_recording_and_exit_130() {
     let rrd = temp("interrupted.rrd");
     let tracks = temp("interrupted.csv");
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
@@ -423,7 +423,8 @@ fn ctrl_c_ends_the_run_with_a_complete_recording() {
         .unwrap();
     assert!(status.success());
     let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "exit {:?}", out.status);
+    // Complete outputs, and an exit code that tells a scheduler the run was cut short.
+    assert_eq!(out.status.code(), Some(130), "exit {:?}", out.status);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["interrupted"], true);
     assert!(v["duration"].as_f64().unwrap() < 1000.0);

@@ -77,6 +77,9 @@ pub struct BounceArgs {
     /// Write a 44.1 kHz WAV of the screech synthesised from the gap motion (silence in flight).
     #[arg(long)]
     audio: Option<PathBuf>,
+    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -148,6 +151,16 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
     if a.audio.is_some() {
         cfg.gap_interval = Some(1.0 / audio::SAMPLE_RATE as f64);
     }
+    // Impacts run one after the other; a flight at the steady height is ~0.16 s.
+    let impacts = match cfg.stop {
+        Stop::Bounces(n) => n as f64,
+        Stop::Duration(d) => d.max(0.0) * 16.0,
+    };
+    super::confirm(
+        "--bounces/--duration",
+        impacts * leidenfrost::world::cost::CHAIN_IMPACT_SECONDS,
+        a.yes,
+    )?;
     let seq = run_sequence(&cfg).map_err(flag_named)?;
     if let Some(path) = &a.out {
         out.csv(path, &seq.bounces)?;
@@ -200,6 +213,9 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
     });
     Ok(())
 }
+
+/// Most rows `analyze --trajectory` writes (about 300 MB of CSV).
+const MAX_TRAJECTORY_ROWS: f64 = 1e7;
 
 #[derive(Args)]
 pub struct AnalyzeArgs {
@@ -291,6 +307,19 @@ pub fn analyze(a: AnalyzeArgs, m: &ArgMatches) -> Result<()> {
                 "--trajectory",
                 format!("{} contact files", sequences.len()),
                 "one contact file",
+            ));
+        }
+        let contacts = &sequences[0];
+        let span = contacts[contacts.len() - 1].t_out - contacts[0].t_in;
+        if span / a.trajectory_interval > MAX_TRAJECTORY_ROWS {
+            return Err(Error::invalid(
+                "--trajectory-interval",
+                a.trajectory_interval,
+                &format!(
+                    "at least {:e} s: the contacts span {span:e} s, and a trajectory is at most \
+                     {MAX_TRAJECTORY_ROWS:e} rows",
+                    span / MAX_TRAJECTORY_ROWS
+                ),
             ));
         }
         let rows: Vec<TrajectoryRow> = ex::trajectory(&sequences[0], g, a.trajectory_interval)

@@ -50,6 +50,9 @@ pub struct EnsembleArgs {
     /// Directory of the response maps' cache (as for `run`).
     #[arg(long)]
     cache_dir: Option<PathBuf>,
+    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -168,6 +171,14 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
     if a.list {
         return list(&a, &plan, &statuses);
     }
+    let estimate: f64 = plan
+        .members
+        .iter()
+        .zip(&statuses)
+        .filter(|(m, s)| shard.holds(m.id) && !matches!(s, Status::Complete(_)))
+        .map(|(m, _)| leidenfrost::world::cost::run(&m.scene, m.scene.fidelity, m.scene.duration))
+        .sum();
+    super::confirm("the shard's members", estimate, a.yes)?;
     // Refuse before any work: a member of another plan or a corrupt one would be overwritten
     // or merged wrongly.
     for (m, s) in plan.members.iter().zip(&statuses) {
@@ -234,14 +245,16 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         let t0 = Instant::now();
         let done = run_member(m, &tmp, &opts)?;
         if !done {
-            // Interrupted: the member is incomplete; `out` is dropped and removes it.
-            return Err(Error::Simulation(format!(
+            // Interrupted (the exit code says so): the member is incomplete, and `out`, dropped,
+            // removes it.
+            eprintln!(
                 "interrupted during member {}: {} members run, {} were complete; run the same \
                  command again to resume",
                 m.id,
                 ran.len(),
                 skipped.len()
-            )));
+            );
+            break;
         }
         let manifest = json!({
             "member": m.id,

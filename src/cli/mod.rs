@@ -254,3 +254,25 @@ pub fn print(json: bool, value: serde_json::Value, text: impl FnOnce() -> String
         println!("{}", text());
     }
 }
+
+/// Refuses `what` if its estimated wall time `seconds` is above the cost module's `REFUSE_ABOVE` and `yes` is
+/// not set; prints the estimate when it is above `TELL_ABOVE`.
+pub fn confirm(what: &str, seconds: f64, yes: bool) -> Result<()> {
+    if seconds > leidenfrost::world::cost::REFUSE_ABOVE && !yes {
+        return Err(Error::invalid(
+            what,
+            format!("an estimated {}", leidenfrost::world::cost::human(seconds)),
+            &format!(
+                "work estimated below {} (give --yes to run it anyway)",
+                leidenfrost::world::cost::human(leidenfrost::world::cost::REFUSE_ABOVE)
+            ),
+        ));
+    }
+    if seconds > leidenfrost::world::cost::TELL_ABOVE {
+        eprintln!(
+            "{what}: estimated {} of wall time",
+            leidenfrost::world::cost::human(seconds)
+        );
+    }
+    Ok(())
+}

@@ -48,6 +48,14 @@ fn part_path(dir: &Path, command: &str, s: Shard) -> PathBuf {
 }
 
 impl ShardArgs {
+    /// How many shards the work is split into (1 unless --shard); malformed: 1, refused later.
+    pub fn share(&self) -> usize {
+        self.shard
+            .as_deref()
+            .and_then(|s| Shard::parse(s, "--shard").ok())
+            .map_or(1, |s| s.count)
+    }
+
     /// Whether this invocation only writes a part.
     pub fn is_shard(&self) -> bool {
         self.shard.is_some()
@@ -134,7 +142,7 @@ fn read_parts(
     let mut count = None;
     let mut seen = Vec::new();
     for p in &paths {
-        let text = std::fs::read_to_string(p).map_err(|e| Error::input(p, e))?;
+        let text = leidenfrost::error::read_text_limited(p, leidenfrost::error::MAX_TABLE_INPUT)?;
         let part: Part = serde_json::from_str(&text)
             .map_err(|e| bad(format!("readable part files ({}: {e})", p.display())))?;
         if part.fingerprint != want || part.impacts != runs.len() || part.command != command {

@@ -72,6 +72,9 @@ pub struct RunArgs {
     /// $XDG_CACHE_HOME/leidenfrost, else ~/.cache/leidenfrost).
     #[arg(long)]
     cache_dir: Option<PathBuf>,
+    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -143,6 +146,15 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         .or_else(|| from_scene(&sc.output.survival_plot));
     let threads = a.threads.unwrap_or(0);
     check_count("--threads", threads as u64, 0, MAX_THREADS)?;
+    let duration = a.duration.unwrap_or(sc.duration);
+    if let Some(d) = a.duration {
+        leidenfrost::error::check_range("--duration", d, 1e-6, 1e5)?;
+    }
+    super::confirm(
+        "the run (spheres x duration / world_step)",
+        leidenfrost::world::cost::run(&sc, a.fidelity.unwrap_or(sc.fidelity), duration),
+        a.yes,
+    )?;
     let mut out =
         Outputs::with_inputs(std::iter::once(a.scene.as_path()).chain(a.video_tracks.as_deref()));
     for (flag, key, p) in [
@@ -266,6 +278,11 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     .flatten()
     {
         table?;
+    }
+    if let (Some(rec), Ok(s)) = (recorder.as_mut(), &summary)
+        && s.interrupted
+    {
+        rec.mark_interrupted(s.duration)?;
     }
     // Close the recording whatever happened, so it is complete up to where the run got.
     let closed = recorder.map(Recorder::finish);

@@ -158,6 +158,9 @@ pub struct SweepArgs {
     hertz_plot: Option<PathBuf>,
     #[command(flatten)]
     shard: ShardArgs,
+    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -186,6 +189,11 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
     };
     let heights = plan.heights().map_err(flag_named)?;
     let runs = studies::sweep_runs(&params, &heights);
+    super::confirm(
+        "--points",
+        leidenfrost::world::cost::impacts(runs.len() / a.shard.share()),
+        a.yes,
+    )?;
     let Some(results) = a.shard.execute("sweep", &num, &runs).map_err(flag_named)? else {
         return Ok(());
     };
@@ -260,6 +268,9 @@ pub struct CalibrateArgs {
     plot: Option<PathBuf>,
     #[command(flatten)]
     shard: ShardArgs,
+    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -290,6 +301,11 @@ pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
     let kappas = plan.kappa_grid().map_err(flag_named)?;
     let heights = plan.height_grid().map_err(flag_named)?;
     let runs = studies::kappa_runs(&params, &kappas, &heights);
+    super::confirm(
+        "--kappas x --heights",
+        leidenfrost::world::cost::impacts(runs.len() / a.shard.share()),
+        a.yes,
+    )?;
     let Some(results) = a
         .shard
         .execute("calibrate-kappa", &num, &runs)

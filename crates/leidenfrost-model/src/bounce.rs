@@ -143,7 +143,7 @@ impl std::str::FromStr for Experiment {
 }
 
 /// One impact of a sequence (SI units).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Default)]
 pub struct Bounce {
     /// Impact number, from 0.
     pub index: usize,
@@ -181,7 +181,7 @@ pub struct Bounce {
 }
 
 /// One sample of the centre-of-mass trajectory.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Default)]
 pub struct TrajectoryRow {
     /// Time since release [s].
     pub t: f64,

@@ -160,6 +160,41 @@ pub fn check_count(field: &str, value: u64, lo: u64, hi: u64) -> Result<()> {
     }
 }
 
+/// Most bytes read from a scene, plan or other small text input (16 MiB).
+pub const MAX_TEXT_INPUT: u64 = 16 << 20;
+
+/// Most bytes read from a table (contacts, tracks: 2 GiB).
+pub const MAX_TABLE_INPUT: u64 = 2 << 30;
+
+/// Reads the file at `path` as bytes, refusing it (bad input) beyond `limit` bytes, so that
+/// `/dev/zero` or a mistaken path to a huge file ends with a message, not out of memory.
+pub fn read_limited(path: &std::path::Path, limit: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| Error::input(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::input(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(Error::invalid(
+            &path.display().to_string(),
+            format!("more than {limit} bytes"),
+            &format!("an input file of at most {limit} bytes"),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// [`read_limited`] as UTF-8 text.
+pub fn read_text_limited(path: &std::path::Path, limit: u64) -> Result<String> {
+    String::from_utf8(read_limited(path, limit)?).map_err(|e| {
+        Error::input(
+            path,
+            std::io::Error::new(std::io::ErrorKind::InvalidData, e.utf8_error()),
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

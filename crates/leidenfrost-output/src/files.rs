@@ -8,7 +8,27 @@
 
 use leidenfrost_model::error::{Error, Result};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Every temporary path handed out in this process, for [`remove_temporaries`].
+static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// Removes every temporary file or directory of this process that is still there (outputs not
+/// yet renamed into place): what a process ending on a signal calls before it exits.
+pub fn remove_temporaries() {
+    let paths = match TEMPORARIES.lock() {
+        Ok(g) => g.clone(),
+        Err(p) => p.into_inner().clone(),
+    };
+    for p in paths {
+        if p.is_dir() {
+            let _ = std::fs::remove_dir_all(&p);
+        } else {
+            let _ = std::fs::remove_file(&p);
+        }
+    }
+}
 
 /// A temporary name beside `target`, unique within this process and marked as partial:
 /// `run.rrd` becomes `.run.rrd.<pid>-<n>.partial.rrd` (the extension kept for tools that look
@@ -24,7 +44,11 @@ pub fn temporary_path(target: &Path) -> PathBuf {
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    target.with_file_name(format!(".{name}.{}-{n}.partial{ext}", std::process::id()))
+    let path = target.with_file_name(format!(".{name}.{}-{n}.partial{ext}", std::process::id()));
+    if let Ok(mut g) = TEMPORARIES.lock() {
+        g.push(path.clone());
+    }
+    path
 }
 
 /// Whether `path` names a temporary file of [`temporary_path`].
@@ -32,6 +56,46 @@ pub fn is_temporary(path: &Path) -> bool {
     path.file_name()
         .map(|n| n.to_string_lossy())
         .is_some_and(|n| n.starts_with('.') && n.contains(".partial"))
+}
+
+/// Removes what killed processes left beside `target`: its temporary names
+/// (`.name.<pid>-<n>.partial...`) whose process is no longer running. Those of a live process
+/// (another run writing the same target) are left alone. Linux only (`/proc`); elsewhere such
+/// files are ignored, never mistaken for outputs.
+fn remove_stale_temporaries(target: &Path) {
+    let (Some(dir), Some(name)) = (target.parent(), target.file_name()) else {
+        return;
+    };
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    // `.name.<pid>-<n>.partial.ext`, or a writer's own temporary of that (`..name.<pid>-...`).
+    let prefix = format!("{}.", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let file = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = file
+            .strip_prefix('.')
+            .and_then(|f| f.trim_start_matches('.').strip_prefix(&prefix))
+        else {
+            continue;
+        };
+        let pid = rest.split('-').next().and_then(|p| p.parse::<u32>().ok());
+        if let Some(pid) = pid
+            && rest.contains(".partial")
+            && pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+        {
+            let p = e.path();
+            if p.is_dir() {
+                let _ = std::fs::remove_dir_all(&p);
+            } else {
+                let _ = std::fs::remove_file(&p);
+            }
+        }
+    }
 }
 
 /// One output: where it goes and where it is written first.
@@ -114,6 +178,7 @@ impl Outputs {
         if let Some((_, other)) = self.checked.iter().find(|(p, _)| *p == full) {
             return Err(refuse(&format!("a file other than {other}'s")));
         }
+        remove_stale_temporaries(&full);
         self.checked.push((full, what.to_string()));
         Ok(())
     }
@@ -155,7 +220,7 @@ impl Outputs {
     }
 
     /// Writes `rows` as a CSV table to `target`.
-    pub fn csv<T: serde::Serialize>(&mut self, target: &Path, rows: &[T]) -> Result<()> {
+    pub fn csv<T: serde::Serialize + Default>(&mut self, target: &Path, rows: &[T]) -> Result<()> {
         self.write(target, |tmp| crate::table::write_csv(tmp, rows))
     }
 

@@ -561,6 +561,21 @@ impl Recorder {
         }
     }
 
+    /// Marks the recording as partial: a text entry at `run/status`, at simulated time `t` [s],
+    /// saying the run was interrupted there (the file itself stays complete and valid).
+    pub fn mark_interrupted(&mut self, t: f64) -> Result<()> {
+        self.send_frames()?;
+        self.send_impacts()?;
+        let rec = self.stream();
+        rec.set_duration_secs(TIMELINE, t);
+        rec.log(
+            "run/status",
+            &rerun::TextLog::new(format!("interrupted at t = {t:.6} s: the run is partial"))
+                .with_level(rerun::TextLogLevel::WARN),
+        )
+        .map_err(|e| rerun_error(&self.temporary, e))
+    }
+
     /// Flushes and closes the recording and moves it to its path; the file is complete
     /// afterwards.
     pub fn finish(mut self) -> Result<()> {

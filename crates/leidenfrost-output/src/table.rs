@@ -7,7 +7,23 @@ use std::path::Path;
 
 /// Writes `rows` as CSV to `path`, with a header from their field names. Whole-or-nothing
 /// outputs go through [`crate::files::Outputs::csv`], which calls this on a temporary file.
-pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+pub fn write_csv<T: Serialize + Default>(path: &Path, rows: &[T]) -> Result<()> {
+    if rows.is_empty() {
+        // The header alone: the csv crate writes it with a first row only, so take the first
+        // line of a default row's table.
+        let mut probe = csv::Writer::from_writer(Vec::new());
+        probe
+            .serialize(T::default())
+            .map_err(|e| csv_error(path, e))?;
+        let bytes = probe
+            .into_inner()
+            .map_err(|e| Error::io(path, e.into_error()))?;
+        let end = bytes
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(bytes.len(), |i| i + 1);
+        return std::fs::write(path, &bytes[..end]).map_err(|e| Error::io(path, e));
+    }
     let mut w = csv::Writer::from_path(path).map_err(|e| csv_error(path, e))?;
     for r in rows {
         w.serialize(r).map_err(|e| csv_error(path, e))?;

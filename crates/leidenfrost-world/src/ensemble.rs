@@ -73,7 +73,10 @@ pub struct Plan {
 
 /// Reads a plan and expands it into members; errors name the plan file, the line and the key.
 pub fn load_plan(path: &Path) -> Result<Plan> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::input(path, e))?;
+    let text = leidenfrost_model::error::read_text_limited(
+        path,
+        leidenfrost_model::error::MAX_TEXT_INPUT,
+    )?;
     let source = path.display().to_string();
     let line_of = |key: &str| line_of_key(&text, key);
     let at = |key: &str| match line_of(key) {
@@ -111,8 +114,10 @@ pub fn load_plan(path: &Path) -> Result<Plan> {
         .parent()
         .unwrap_or(Path::new("."))
         .join(Path::new(&scene_rel));
-    let base_text =
-        std::fs::read_to_string(&scene_path).map_err(|e| Error::input(&scene_path, e))?;
+    let base_text = leidenfrost_model::error::read_text_limited(
+        &scene_path,
+        leidenfrost_model::error::MAX_TEXT_INPUT,
+    )?;
     let base: Table = base_text.parse().map_err(|e: toml::de::Error| {
         Error::invalid(
             &scene_path.display().to_string(),

@@ -10,6 +10,7 @@
 //! - [`response`]: the chain's response over impact speed, tabulated and cached on disk.
 //! - [`sim`]: the [`sim::World`], stepped stage by stage, reporting to a [`sim::Observer`].
 //! - [`calibrate`]: the lateral kicks fitted to the statistics of filmed tracks.
+//! - [`cost`]: wall-time estimates of work, refused above an hour unless confirmed.
 //! - [`ensemble`]: ensemble plans (a base scene and the keys to vary) expanded into members.
 //! - [`baseline`]: a bare rapier world of the same scene, the yardstick of the world's cost.
 
@@ -17,6 +18,7 @@
 
 pub mod baseline;
 pub mod calibrate;
+pub mod cost;
 pub mod ensemble;
 pub mod plate;
 pub mod response;

@@ -303,7 +303,7 @@ impl MapSet {
 }
 
 /// One map response checked against the live chain.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, Default, PartialEq)]
 pub struct MapProbe {
     /// Sphere mass [kg].
     pub mass: f64,

@@ -33,7 +33,10 @@ const SCHEMA: &str = "a scene as documented in scenes/README.md";
 
 /// Reads, parses and validates the scene file at `path`; messages name the file and line.
 pub fn load_scene(path: &Path) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::input(path, e))?;
+    let text = leidenfrost_model::error::read_text_limited(
+        path,
+        leidenfrost_model::error::MAX_TEXT_INPUT,
+    )?;
     parse_scene(&text, &path.display().to_string())
 }
 
@@ -557,6 +560,26 @@ impl Scene {
 
     /// Validation: every range, then the spheres' placement.
     fn check(&self, loc: &Locator) -> Result<()> {
+        // serde fills fixed-size arrays from the first elements and ignores the rest.
+        let mut arrays = vec![
+            ("spawn.region".to_string(), 4),
+            ("spawn.drop_height".to_string(), 2),
+            ("model.map_speed_range".to_string(), 2),
+        ];
+        for k in 0..self.spheres.len() {
+            arrays.push((format!("spheres[{k}].position"), 3));
+            arrays.push((format!("spheres[{k}].velocity"), 3));
+        }
+        for (path, len) in &arrays {
+            loc.array_len(path, *len)?;
+        }
+        if self.seed > i64::MAX as u64 {
+            return Err(Error::invalid(
+                &loc.field("seed"),
+                self.seed,
+                &format!("[0, {}] (2^63 - 1)", i64::MAX),
+            ));
+        }
         loc.range_open("duration", self.duration, 0.0, 1e5)?;
         loc.range("world_step", self.world_step, 1e-6, 1e-2)?;
         leidenfrost_model::chain::check_gravity(self.gravity)
@@ -688,6 +711,26 @@ impl Scene {
                     "each component within [-100, 100] m/s",
                 ));
             }
+            // The chain takes impacts up to MAX_IMPACT_SPEED: refuse a start that reaches the
+            // plate faster (energy: |v|^2 + 2 g z), here and not at the first impact.
+            let reach = (s.velocity.iter().map(|v| v * v).sum::<f64>()
+                + 2.0 * self.gravity * s.position[2].max(0.0))
+            .sqrt();
+            if reach > MAX_IMPACT_SPEED {
+                let (key, value) = if s.velocity.iter().any(|v| *v != 0.0) {
+                    (&vkey, s.velocity)
+                } else {
+                    (&key, s.position)
+                };
+                return Err(Error::invalid(
+                    &loc.field(key),
+                    format!("{value:?}"),
+                    &format!(
+                        "a start that reaches the plate at most at {MAX_IMPACT_SPEED} m/s \
+                         (sqrt(|v|^2 + 2 g z) = {reach:.1} m/s; the chain model's range)"
+                    ),
+                ));
+            }
             if planar && s.velocity[1] != 0.0 {
                 return Err(Error::invalid(
                     &loc.field(&vkey),
@@ -759,6 +802,17 @@ impl Scene {
                 ));
             }
             loc.range("spawn.speed", spawn.speed, 0.0, 100.0)?;
+            let reach = (spawn.speed.powi(2) + 2.0 * self.gravity * h_max).sqrt();
+            if reach > MAX_IMPACT_SPEED {
+                return Err(Error::invalid(
+                    &loc.field("spawn.speed"),
+                    spawn.speed,
+                    &format!(
+                        "a spawn that reaches the plate at most at {MAX_IMPACT_SPEED} m/s \
+                         (sqrt(speed^2 + 2 g drop_height) = {reach:.1} m/s)"
+                    ),
+                ));
+            }
         }
 
         let count = self.sphere_count();
@@ -920,6 +974,40 @@ impl<'a> Locator<'a> {
                 self.line(offset)
             ),
             None => format!("{} line 1: {path} (not given)", self.source),
+        }
+    }
+
+    /// The array written at `path`, if any, has `len` elements; else an error naming `path`.
+    fn array_len(&self, path: &str, len: usize) -> Result<()> {
+        let Some(tree) = self.tree.as_ref() else {
+            return Ok(());
+        };
+        let mut value: Option<&Spanned<DeValue>> = None;
+        let mut table = tree;
+        for seg in path.split('.') {
+            let (name, index) = segment(seg);
+            let Some(v) = table.get(name) else {
+                return Ok(());
+            };
+            let v = match index {
+                Some(i) => match v.get_ref().as_array().and_then(|a| a.get(i)) {
+                    Some(e) => e,
+                    None => return Ok(()),
+                },
+                None => v,
+            };
+            value = Some(v);
+            if let Some(t) = v.get_ref().as_table() {
+                table = t;
+            }
+        }
+        match value.and_then(|v| v.get_ref().as_array()) {
+            Some(a) if a.len() != len => Err(Error::invalid(
+                &self.field(path),
+                format!("an array of {}", a.len()),
+                &format!("an array of exactly {len} numbers"),
+            )),
+            _ => Ok(()),
         }
     }
 

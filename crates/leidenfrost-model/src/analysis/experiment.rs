@@ -44,7 +44,7 @@ pub struct Contact {
 ///
 /// Errors name the file and the 1-based line (the header is line 1).
 pub fn read_contacts(path: &Path) -> Result<Vec<Contact>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::input(path, e))?;
+    let text = crate::error::read_text_limited(path, crate::error::MAX_TABLE_INPUT)?;
     parse_contacts(&text, &path.display().to_string())
 }
 
@@ -106,12 +106,23 @@ pub fn parse_contacts(text: &str, source: &str) -> Result<Vec<Contact>> {
 
     let mut contacts: Vec<Contact> = Vec::new();
     let mut previous_line = 0;
+    let columns = header.len();
+    // Lines counted as the records go (from the start of the file each time was quadratic).
+    let mut lines = LineCounter::default();
     for record in reader.records() {
         let record = record.map_err(|e| csv_error(text, source, e))?;
         if record.iter().all(str::is_empty) {
             continue; // a line of blanks
         }
-        let line = line_of(text, record.position());
+        let line = lines.line_of(text, record.position());
+        // Extra fields are refused here; missing ones below, by column name.
+        if record.len() > columns {
+            return Err(Error::invalid(
+                &format!("{source} line {line}"),
+                format!("{} fields", record.len()),
+                &format!("{columns} fields, as many as the header has"),
+            ));
+        }
         let value = |index: usize, name: &str| -> Result<f64> {
             let field = format!("{source} line {line}, column {name}");
             let Some(text) = record.get(index) else {
@@ -123,8 +134,14 @@ pub fn parse_contacts(text: &str, source: &str) -> Result<Vec<Contact>> {
             let x: f64 = text
                 .parse()
                 .map_err(|_| Error::invalid(&field, format!("{text:?}"), "a number of seconds"))?;
-            if !x.is_finite() {
-                return Err(Error::invalid(&field, text, "a finite number of seconds"));
+            if !(x.is_finite() && x.abs() <= MAX_CONTACT_TIME) {
+                return Err(Error::invalid(
+                    &field,
+                    text,
+                    &format!(
+                        "a finite number of seconds in [-{MAX_CONTACT_TIME:e}, {MAX_CONTACT_TIME:e}]"
+                    ),
+                ));
             }
             Ok(x)
         };
@@ -175,6 +192,37 @@ pub fn parse_contacts(text: &str, source: &str) -> Result<Vec<Contact>> {
         ));
     }
     Ok(contacts)
+}
+
+/// Largest |t_in|, |t_out| of a contacts file [s] (about 30 years): beyond it heights
+/// g dt^2 / 8 overflow nothing but mean nothing either.
+pub const MAX_CONTACT_TIME: f64 = 1e9;
+
+/// Lines of a text counted incrementally: each call counts only from the previous offset, so
+/// numbering every record of a file is linear in its size. Offsets must not decrease.
+#[derive(Default)]
+struct LineCounter {
+    offset: usize,
+    line: usize,
+}
+
+impl LineCounter {
+    fn line_of(&mut self, text: &str, position: Option<&csv::Position>) -> usize {
+        let bytes = text.as_bytes();
+        let mut at = position.map_or(0, |p| p.byte() as usize).min(bytes.len());
+        while at < bytes.len() && bytes[at].is_ascii_whitespace() {
+            at += 1;
+        }
+        if at < self.offset {
+            return line_of(text, position);
+        }
+        self.line += bytes[self.offset..at]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        self.offset = at;
+        1 + self.line
+    }
 }
 
 /// The 1-based line of `text` on which the record at `position` starts.

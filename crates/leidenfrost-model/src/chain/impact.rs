@@ -84,7 +84,7 @@ const SPECTRUM_INTERVAL: f64 = 5e-6;
 const LOWPASS_WINDOW: f64 = 5e-4;
 
 /// One sample of an impact's trace (SI units).
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Default)]
 pub struct TraceRow {
     /// Time since first touch [s].
     pub t: f64,

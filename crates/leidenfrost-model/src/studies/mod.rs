@@ -64,7 +64,7 @@ fn run_all(
 }
 
 /// One drop height of Fig. 4d.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Default)]
 pub struct SweepPoint {
     /// Drop height H [m].
     pub drop_height: f64,
@@ -311,7 +311,7 @@ pub fn converge(
 }
 
 /// One setting of the speed-accuracy trade.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Default)]
 pub struct TradeoffRow {
     /// Stepper name.
     pub stepper: &'static str,

@@ -122,6 +122,60 @@ pub struct RunOptions {
     pub cache_dir: Option<PathBuf>,
 }
 
+/// Before a run with live chains: one chain impact at the fastest the scene's starts allow
+/// (sqrt(|v|^2 + 2 g z), at least 1 m/s, the hot plate's own bounces), so that a chain that folds
+/// or steps unstably is refused before the run, naming the model's keys, and not at an impact
+/// minutes in.
+fn check_chain_takes(
+    scene: &Scene,
+    specs: &[crate::scene::SphereSpec],
+    params: leidenfrost_model::chain::ChainParams,
+    numerics: leidenfrost_model::chain::Numerics,
+) -> Result<()> {
+    let g = scene.gravity;
+    let fastest = specs
+        .iter()
+        .map(|s| {
+            (s.velocity.iter().map(|v| v * v).sum::<f64>() + 2.0 * g * s.position[2].max(0.0))
+                .sqrt()
+        })
+        .fold(1.0f64, f64::max)
+        .min(leidenfrost_model::chain::MAX_IMPACT_SPEED);
+    let cfg = leidenfrost_model::chain::ImpactConfig::from_speed(
+        params,
+        numerics,
+        fastest,
+        scene.plate.hot,
+    );
+    match leidenfrost_model::chain::run_impact(&cfg) {
+        Ok(_) => Ok(()),
+        // A step the scene gave: the stepper's own message, naming model.dt.
+        Err(e @ Error::UnstableStep { .. }) if numerics.dt.is_some() => {
+            Err(e.with_step_field("model.dt"))
+        }
+        Err(e @ (Error::Simulation(_) | Error::UnstableStep { .. })) => Err(Error::invalid(
+            "[model] and [sphere]",
+            format!(
+                "sphere.mass = {} kg, sphere.diameter = {} m, model.kappa = {} N, model.n = {}, \
+                 model.stepper = {}, model.dt = {}",
+                params.sphere.mass,
+                params.sphere.diameter,
+                params.kappa,
+                params.n,
+                numerics.stepper.name(),
+                numerics
+                    .dt
+                    .map_or("automatic".into(), |d| format!("{d:e} s"))
+            ),
+            &format!(
+                "a chain that takes this scene's fastest impact, {fastest:.3} m/s (it failed: {e}); \
+                 a stiffer model.kappa, a lighter sphere, another model.n or a smaller model.dt"
+            ),
+        )),
+        Err(e) => Err(e),
+    }
+}
+
 /// Everything a run produced, kept in memory ([`run_collected`]).
 pub struct RunOutput {
     /// The summary.
@@ -307,6 +361,9 @@ impl World {
         let n = specs.len();
         let traced = &scene.output.trace_spheres;
         let levels = levels(fidelity, n, traced);
+        if levels.contains(&Level::Chain) {
+            check_chain_takes(scene, &specs, params, numerics)?;
+        }
         let (map, map_source) = if levels.contains(&Level::Map) {
             let (map, source) = MapSet::load(
                 opts.cache_dir.as_deref(),

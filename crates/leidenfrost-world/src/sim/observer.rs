@@ -5,7 +5,7 @@ use leidenfrost_model::analysis::tracks::{Track, Tracks};
 use serde::Serialize;
 
 /// One row of the tracks table.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
 pub struct TrackRow {
     /// Time [s].
     pub t: f64,
@@ -26,7 +26,7 @@ pub struct TrackRow {
 }
 
 /// One row of the impacts table.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
 pub struct ImpactRow {
     /// Time of first touch [s].
     pub t: f64,

@@ -40,7 +40,7 @@ pub struct Units {
 
 /// Reads the tracks file at `path`.
 pub fn read_tracks(path: &Path, units: &Units) -> Result<(Tracks, Format)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::input(path, e))?;
+    let bytes = crate::error::read_limited(path, crate::error::MAX_TABLE_INPUT)?;
     parse_tracks(&bytes, &path.display().to_string(), units)
 }
 
