@@ -222,6 +222,14 @@ mod tests {
             std::fs::read_to_string(&empty).unwrap(),
             "t,id,x,y,z,vx,vy,vz\n"
         );
+        // A whole table with no rows has its header too (the same as the streamed one's).
+        let none = dir.join("none.csv");
+        write_csv::<ImpactRow>(&none, &[]).unwrap();
+        let header = std::fs::read_to_string(&full).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&none).unwrap(),
+            header.lines().next().unwrap().to_string() + "\n"
+        );
         whole.pop();
         std::fs::remove_dir_all(&whole).ok();
     }
