@@ -23,7 +23,7 @@ fn rigid_free_flight_keeps_momentum_and_energy_to_round_off() {
         for _ in 0..steps {
             c.step(dt).unwrap();
         }
-        let t = c.time;
+        let t = c.time();
         let expected = p0 - p.sphere.mass * p.gravity * t;
         // Round-off: a few ulps per step, accumulated over the steps.
         let tol = steps as f64 * 4.0 * f64::EPSILON;
@@ -31,7 +31,7 @@ fn rigid_free_flight_keeps_momentum_and_energy_to_round_off() {
         let de = (c.total_energy() - e0).abs() / e0;
         assert!(dp < tol, "{stepper:?}: momentum error {dp:e} vs {tol:e}");
         assert!(de < tol, "{stepper:?}: energy error {de:e} vs {tol:e}");
-        assert_eq!(c.pressure, 0.0, "no plate, no vapour");
+        assert_eq!(c.pressure(), 0.0, "no plate, no vapour");
     }
 }
 
@@ -44,7 +44,7 @@ fn vibrating_free_flight_keeps_momentum_to_round_off_and_energy_bounded() {
         ..ChainParams::default()
     };
     let mut c = Chain::new(p, Stepper::Explicit, false, false, 0.0, 0.5).unwrap();
-    for (i, v) in c.v.iter_mut().enumerate() {
+    for (i, v) in c.velocities_mut().iter_mut().enumerate() {
         *v += 0.3 * (i as f64 * 0.37).sin();
     }
     let (p0, e0) = (c.momentum(), c.total_energy());

@@ -291,7 +291,7 @@ impl ImpactRun {
             dt_halvings,
             start,
             centre0: chain.centre_height(),
-            prev: (chain.time, chain.gap()),
+            prev: (chain.time(), chain.gap()),
             chain,
             max_steps: (cfg.max_duration / dt).ceil() as u64,
             steps: 0,
@@ -315,7 +315,7 @@ impl ImpactRun {
 
     /// Time since first touch [s].
     pub fn time(&self) -> f64 {
-        self.chain.time
+        self.chain.time()
     }
 
     /// Whether the chain has left the plate for good (or come to rest on it).
@@ -362,7 +362,7 @@ impl ImpactRun {
             Err(Error::UnstableStep { .. }) | Err(Error::Simulation(_))
                 if self.automatic && self.dt_halvings < MAX_HALVINGS =>
             {
-                let reached = self.chain.time;
+                let reached = self.chain.time();
                 *self = Self::with_dt(
                     &self.cfg,
                     0.5 * self.dt,
@@ -382,9 +382,9 @@ impl ImpactRun {
         let p = self.cfg.params;
         let radius = p.sphere.radius();
         let bin = LOWPASS_WINDOW / 5.0;
-        while !self.done && self.chain.time < time {
+        while !self.done && self.chain.time() < time {
             if self.steps >= self.max_steps {
-                if self.chain.in_contact || self.chain.gap() <= 0.0 {
+                if self.chain.in_contact() || self.chain.gap() <= 0.0 {
                     self.rested = true;
                     self.done = true;
                     break;
@@ -397,7 +397,7 @@ impl ImpactRun {
             let chain = &mut self.chain;
             chain.step(dt)?;
             self.steps += 1;
-            let t = chain.time;
+            let t = chain.time();
             let j = chain.last_plate_impulse;
             self.impulse += j;
             self.peak_raw = self.peak_raw.max(j / dt);
@@ -443,7 +443,7 @@ impl ImpactRun {
                 self.trace.push(TraceRow {
                     t,
                     gap,
-                    pressure: chain.pressure,
+                    pressure: chain.pressure(),
                     area: chain.contact_area(),
                     centre_height: chain.centre_height(),
                     centre_velocity: chain.centre_velocity(),
@@ -454,7 +454,7 @@ impl ImpactRun {
 
             // End: off the plate, rising, and the bottom can no longer reach the plate before
             // the apex, since its reach below the centre is bounded by the internal energy.
-            if !chain.in_contact && gap > 0.0 && self.steps.is_multiple_of(END_CHECK_EVERY) {
+            if !chain.in_contact() && gap > 0.0 && self.steps.is_multiple_of(END_CHECK_EVERY) {
                 let yc = chain.centre_height();
                 let vc = chain.centre_velocity();
                 if yc > radius
@@ -480,9 +480,9 @@ impl ImpactRun {
         let vc = chain.centre_velocity();
         let rested = self.rested;
         let contact_time = if rested {
-            chain.time
+            chain.time()
         } else {
-            self.last_leave.unwrap_or(chain.time)
+            self.last_leave.unwrap_or(chain.time())
         };
         let sample_dt = self.sample_dt;
         let mut gap_samples = self.gap_samples;
@@ -522,7 +522,7 @@ impl ImpactRun {
             energy_change: mass * g * (rebound_height - cfg.drop_height),
             internal_energy: chain.internal_energy(),
             rested,
-            duration: chain.time,
+            duration: chain.time(),
             steps: self.steps,
             dt,
             dt_halvings: self.dt_halvings,
