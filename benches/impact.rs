@@ -3,7 +3,7 @@
 //! `cargo bench --bench impact` (the ratio of the two medians is the speed-up of the defaults).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use leidenfrost::chain::{ImpactConfig, Stepper, run_impact};
+use leidenfrost::chain::{Chain, ChainParams, ImpactConfig, Stepper, run_impact};
 use std::hint::black_box;
 
 fn hot_impact(c: &mut Criterion) {
@@ -32,5 +32,25 @@ fn hot_impact(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, hot_impact);
+/// The step alone: 1000 steps of 1 us of a free, ringing N = 201 chain (no plate), so the
+/// cost per mass and step is the median over 201 000.
+fn chain_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("chain_step");
+    let p = ChainParams::default();
+    let mut chain = Chain::new(p, Stepper::Implicit, false, false, 0.01, 0.0).unwrap();
+    for (i, v) in chain.velocities_mut().iter_mut().enumerate() {
+        *v = 0.3 * (i as f64 * 0.37).sin();
+    }
+    group.bench_function("free_n201_1000_steps", |b| {
+        b.iter(|| {
+            for _ in 0..1000 {
+                chain.step(black_box(1e-6)).unwrap();
+            }
+            chain.gap()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, hot_impact, chain_step);
 criterion_main!(benches);

@@ -12,7 +12,7 @@ mod tracks;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, Parser, Subcommand};
-use leidenfrost::chain::{ChainParams, DEFAULT_ACCURACY, Numerics, Stepper};
+use leidenfrost::chain::{ChainParams, DEFAULT_ACCURACY, Numerics, StepPolicy, Stepper};
 use leidenfrost::error::{Error, Result};
 use leidenfrost::material::{ContactArea, Sphere};
 
@@ -176,12 +176,18 @@ pub struct NumericsArgs {
     #[arg(long, default_value = Stepper::default().name(),
           value_parser = names::<Stepper>(&Stepper::NAMES))]
     pub stepper: Stepper,
-    /// Fixed time step [s], in [1e-12, 1e-3]. Left out: the stepper's stability limit and
-    /// --accuracy choose it. A step beyond the stability limit is refused (exit 2).
+    /// How the steps are chosen: `adaptive` (error-controlled steps, large ones in flight) or
+    /// `fixed` (one step for the impact, from --accuracy) (not used with --dt).
+    #[arg(long, default_value = StepPolicy::default().name(),
+          value_parser = names::<StepPolicy>(&StepPolicy::NAMES))]
+    pub policy: StepPolicy,
+    /// Fixed time step [s], in [1e-12, 1e-3]. Left out: the step policy, the stepper's
+    /// stability limit and --accuracy choose the steps. A step beyond the stability limit is
+    /// refused (exit 2).
     #[arg(long)]
     pub dt: Option<f64>,
-    /// Accuracy target for the automatic step: steps per bond transit time delta/c [-]
-    /// (not used with --dt).
+    /// Accuracy target: the relative error of the rebound height the steps aim at [-], in
+    /// [1e-6, 0.1] (not used with --dt).
     #[arg(long, default_value_t = DEFAULT_ACCURACY)]
     pub accuracy: f64,
 }
@@ -192,12 +198,13 @@ impl NumericsArgs {
         if self.dt.is_some() {
             refuse_given(
                 m,
-                &["accuracy"],
-                "it sets the automatic step, and --dt fixes the step",
+                &["accuracy", "policy"],
+                "it chooses the steps, and --dt fixes the step",
             )?;
         }
         let num = Numerics {
             stepper: self.stepper,
+            policy: self.policy,
             dt: self.dt,
             accuracy: self.accuracy,
         };

@@ -10,7 +10,7 @@
 //! `scenes/x.toml line 12: plate.radius`, with the accepted range.
 
 pub use crate::plate::{Plate, PlateShape};
-use leidenfrost_model::chain::{ChainParams, MAX_IMPACT_SPEED, Numerics, Stepper};
+use leidenfrost_model::chain::{ChainParams, MAX_IMPACT_SPEED, Numerics, StepPolicy, Stepper};
 use leidenfrost_model::error::{Error, Result};
 use leidenfrost_model::material::{ContactArea, STANDARD_GRAVITY, Sphere};
 use rand::{Rng, SeedableRng};
@@ -239,10 +239,13 @@ pub struct Model {
     pub contact_area: ContactArea,
     /// Stepper of the chain; default implicit.
     pub stepper: Stepper,
+    /// How the chain's steps are chosen when `dt` is left out; default adaptive.
+    pub policy: StepPolicy,
     /// Chain time step [s], in [1e-12, 1e-3]; left out: automatic.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
-    /// Accuracy target of the automatic step: steps per bond transit time [-], in [1e-3, 1e6].
+    /// Accuracy target of the chain's steps: the relative error of the rebound height [-], in
+    /// [1e-6, 0.1].
     pub accuracy: f64,
     /// Constant coefficient of restitution for fidelity `restitution` [-], in [0, 1.5].
     pub restitution: f64,
@@ -266,6 +269,7 @@ impl Default for Model {
             beta_s: p.beta_s,
             contact_area: p.contact_area,
             stepper: num.stepper,
+            policy: num.policy,
             dt: num.dt,
             accuracy: num.accuracy,
             restitution: 0.92,
@@ -292,10 +296,11 @@ impl Model {
         }
     }
 
-    /// The chain's stepper, time step and accuracy target.
+    /// The chain's stepper, step policy, time step and accuracy target.
     pub fn numerics(&self) -> Numerics {
         Numerics {
             stepper: self.stepper,
+            policy: self.policy,
             dt: self.dt,
             accuracy: self.accuracy,
         }

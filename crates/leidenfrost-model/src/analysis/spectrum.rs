@@ -21,7 +21,15 @@ pub fn power_spectrum(signal: &[f64], interval: f64) -> (Vec<f64>, Vec<f64>) {
         })
         .collect();
     buf.resize(len, Complex::new(0.0, 0.0));
-    FftPlanner::new().plan_fft_forward(len).process(&mut buf);
+    // One planner per thread: it keeps the plans (and their twiddle factors) of the lengths
+    // it has made, which an impact's spectrum would otherwise recompute every time.
+    thread_local! {
+        static PLANNER: std::cell::RefCell<FftPlanner<f64>> =
+            std::cell::RefCell::new(FftPlanner::new());
+    }
+    PLANNER
+        .with(|p| p.borrow_mut().plan_fft_forward(len))
+        .process(&mut buf);
     let df = 1.0 / (len as f64 * interval);
     let half = len / 2;
     let freqs = (0..=half).map(|k| k as f64 * df).collect();

@@ -1,6 +1,6 @@
 //! One impact: from first touch at the impact speed until the chain has left the plate for good.
 
-use super::{Chain, ChainParams, Event, Numerics, Stepper};
+use super::{Chain, ChainParams, Event, Numerics, StepPolicy, Stepper};
 use crate::analysis::spectrum;
 use crate::error::{Error, Result, check_range};
 use crate::material::impact_speed;
@@ -140,14 +140,22 @@ pub struct ImpactResult {
     pub rested: bool,
     /// Simulated time [s].
     pub duration: f64,
-    /// Outer time steps taken [-].
+    /// Outer time steps taken [-] (accepted ones, with the adaptive policy).
     pub steps: u64,
-    /// Time step used [s].
+    /// Time step [s]: the fixed one, or the mean of the adaptive policy's (duration / steps).
     pub dt: f64,
+    /// Shortest step taken [s].
+    pub dt_min: f64,
+    /// Longest step taken [s].
+    pub dt_max: f64,
+    /// Steps the adaptive policy took back and retried shorter [-].
+    pub rejected_steps: u64,
     /// Times an automatic step was halved after the chain stiffened beyond its limit [-].
     pub dt_halvings: u32,
     /// Stepper (its name in the JSON).
     pub stepper: Stepper,
+    /// Step policy (its name in the JSON).
+    pub policy: StepPolicy,
     /// Number of masses.
     pub n: usize,
     /// Hot plate?
@@ -169,16 +177,16 @@ pub struct Impact {
     pub gap_interval: f64,
 }
 
-/// Automatic time step [s] for an impact at `speed` [m/s]: the smaller of a safe fraction of
-/// the stability limit at the compression estimated from the shock strain V/c, and the accuracy
-/// target.
-pub fn auto_dt(params: &ChainParams, stepper: Stepper, speed: f64, accuracy: f64) -> f64 {
+/// Automatic fixed time step [s] for an impact at `speed` [m/s]: the smaller of a safe fraction
+/// of the stability limit at the compression estimated from the shock strain V/c, and the step
+/// that meets the accuracy target ([`Numerics::fixed_step_in_transits`] bond transit times).
+pub fn auto_dt(params: &ChainParams, num: &Numerics, speed: f64) -> f64 {
     let lambda_est = (1.0 - 1.5 * speed / params.sound_speed()).max(0.3);
-    let stab = match stepper {
+    let stab = match num.stepper {
         Stepper::Explicit => params.explicit_stability_limit(lambda_est),
         Stepper::Implicit => params.chain_stability_limit(lambda_est),
     };
-    (STABILITY_SAFETY * stab).min(params.bond_transit_time() / accuracy)
+    (STABILITY_SAFETY * stab).min(params.bond_transit_time() * num.fixed_step_in_transits())
 }
 
 /// Runs one impact. A given `dt` beyond the stability limit is refused; an automatic one is
@@ -217,11 +225,40 @@ pub struct ImpactRun {
     prev: (f64, f64),
     rested: bool,
     done: bool,
+    /// An internal energy [J] and the bottom's largest reach below the centre with it [m].
+    reach_cache: (f64, f64),
+    /// Next step of the adaptive policy [s].
+    next_h: f64,
+    /// Steps taken back by the adaptive policy.
+    rejected: u64,
+    /// Shortest and longest step taken [s].
+    h_range: (f64, f64),
+    /// Shortest step the adaptive policy tries [s].
+    h_floor: f64,
 }
 
 /// Steps between checks of the end criterion (an O(N) energy sum); the rebound height is
 /// measured from energy, so a later end changes nothing but the run's length.
 const END_CHECK_EVERY: u64 = 8;
+
+/// Factor on the internal energy at an end check for the bottom's reach: covers the time
+/// stepping's fluctuation of the energy in flight (see `cannot_touch_before_apex`).
+const ENERGY_MARGIN: f64 = 1.1;
+
+/// Share of the stability limit at the current compression an adaptive step may take.
+const ADAPTIVE_STABILITY_SHARE: f64 = 0.5;
+
+/// Share of the stability limit taken as the step while the chain is off the plate, its
+/// centre above d/2 (no vapour force): in free flight the rebound height is exact whatever the
+/// step, and the step only has to follow the bottom's ringing well enough to find a late touch
+/// (measured: the closest approach of a near miss moves by < 0.2 um against fine steps).
+const FLIGHT_STABILITY_SHARE: f64 = 0.2;
+
+/// Growth and shrink limits of the adaptive step per step.
+const ADAPTIVE_GROWTH: [f64; 2] = [0.2, 2.0];
+
+/// Most steps taken back in a row before the adaptive policy gives up.
+const MAX_REJECTIONS: u32 = 60;
 
 /// Most halvings of an automatic step.
 const MAX_HALVINGS: u32 = 11;
@@ -245,6 +282,13 @@ impl ImpactRun {
         }
         check_range("max_duration", cfg.max_duration, 1e-6, 1e3)?;
         let num = &cfg.numerics;
+        if num.effective_policy() == StepPolicy::Adaptive {
+            // The first step: a tenth of a bond transit, or the stability limit's safe share
+            // if shorter; the error control sets the rest.
+            let dt = (0.1 * cfg.params.bond_transit_time())
+                .min(ADAPTIVE_STABILITY_SHARE * cfg.params.chain_stability_limit(1.0));
+            return Self::with_dt(cfg, dt, false, 0, Instant::now());
+        }
         match num.dt {
             Some(dt) => {
                 let limit = match num.stepper {
@@ -263,7 +307,7 @@ impl ImpactRun {
                 Self::with_dt(cfg, dt, false, 0, Instant::now())
             }
             None => {
-                let dt = auto_dt(&cfg.params, num.stepper, cfg.impact_speed, num.accuracy);
+                let dt = auto_dt(&cfg.params, num, cfg.impact_speed);
                 Self::with_dt(cfg, dt, true, 0, Instant::now())
             }
         }
@@ -293,7 +337,10 @@ impl ImpactRun {
             centre0: chain.centre_height(),
             prev: (chain.time(), chain.gap()),
             chain,
-            max_steps: (cfg.max_duration / dt).ceil() as u64,
+            max_steps: match cfg.numerics.effective_policy() {
+                StepPolicy::Fixed => (cfg.max_duration / dt).ceil() as u64,
+                StepPolicy::Adaptive => u64::MAX,
+            },
             steps: 0,
             impulse: 0.0,
             peak_raw: 0.0,
@@ -305,11 +352,19 @@ impl ImpactRun {
             excursion_max: 0.0,
             force_bins: Vec::new(),
             gap_samples: vec![0.0],
-            sample_dt: SPECTRUM_INTERVAL.max(dt),
+            sample_dt: match cfg.numerics.effective_policy() {
+                StepPolicy::Fixed => SPECTRUM_INTERVAL.max(dt),
+                StepPolicy::Adaptive => SPECTRUM_INTERVAL,
+            },
             trace: Vec::new(),
             next_trace: 0.0,
             rested: false,
             done: false,
+            reach_cache: (f64::NEG_INFINITY, f64::INFINITY),
+            next_h: dt,
+            rejected: 0,
+            h_range: (f64::INFINITY, 0.0),
+            h_floor: 1e-6 * cfg.params.bond_transit_time(),
         })
     }
 
@@ -378,12 +433,11 @@ impl ImpactRun {
     }
 
     fn advance_inner(&mut self, time: f64) -> Result<bool> {
-        let dt = self.dt;
         let p = self.cfg.params;
         let radius = p.sphere.radius();
-        let bin = LOWPASS_WINDOW / 5.0;
+        let inv_bin = 5.0 / LOWPASS_WINDOW;
         while !self.done && self.chain.time() < time {
-            if self.steps >= self.max_steps {
+            if self.steps >= self.max_steps || self.chain.time() >= self.cfg.max_duration {
                 if self.chain.in_contact() || self.chain.gap() <= 0.0 {
                     self.rested = true;
                     self.done = true;
@@ -394,14 +448,22 @@ impl ImpactRun {
                     self.cfg.impact_speed, self.cfg.max_duration
                 )));
             }
+            let dt = match self.cfg.numerics.effective_policy() {
+                StepPolicy::Fixed => {
+                    self.chain.step(self.dt)?;
+                    self.dt
+                }
+                StepPolicy::Adaptive => self.adaptive_step(radius)?,
+            };
+            self.h_range = (self.h_range.0.min(dt), self.h_range.1.max(dt));
             let chain = &mut self.chain;
-            chain.step(dt)?;
             self.steps += 1;
             let t = chain.time();
             let j = chain.last_plate_impulse;
             self.impulse += j;
             self.peak_raw = self.peak_raw.max(j / dt);
-            let b = ((t - 0.5 * dt) / bin).floor().max(0.0) as usize;
+            // `as` rounds toward zero and takes negatives to 0: the floor for a step's middle.
+            let b = ((t - 0.5 * dt) * inv_bin) as usize;
             if self.force_bins.len() <= b {
                 self.force_bins.resize(b + 1, 0.0);
             }
@@ -453,19 +515,110 @@ impl ImpactRun {
             }
 
             // End: off the plate, rising, and the bottom can no longer reach the plate before
-            // the apex, since its reach below the centre is bounded by the internal energy.
-            if !chain.in_contact() && gap > 0.0 && self.steps.is_multiple_of(END_CHECK_EVERY) {
-                let yc = chain.centre_height();
-                let vc = chain.centre_velocity();
-                if yc > radius
-                    && (vc <= 0.0 || yc - radius > chain.bottom_reach(chain.internal_energy()))
-                {
+            // the apex (see `cannot_touch_before_apex`).
+            if !chain.in_contact()
+                && gap > 0.0
+                && chain.centre_height() > radius
+                && self.steps.is_multiple_of(END_CHECK_EVERY)
+            {
+                let rise = chain.centre_height() - radius;
+                if chain.centre_velocity() <= 0.0 || self.cannot_touch_before_apex(rise) {
                     // At the apex whatever comes next is the next impact.
                     self.done = true;
                 }
             }
         }
         Ok(self.done)
+    }
+
+    /// One step of the adaptive policy; returns its length [s].
+    ///
+    /// Off the plate with the centre above d/2 (`radius`), where no vapour pushes, the step is
+    /// `FLIGHT_STABILITY_SHARE` of the stability limit. Otherwise the step is tried with the
+    /// length the controller proposes (at most `ADAPTIVE_STABILITY_SHARE` of the stability
+    /// limit) and its error estimate e ([`Chain::last_error`]) compared with the tolerance
+    /// per unit time: with r = e / (tol h), a step with r > 1 is taken back and retried
+    /// shorter, and the next step is h 0.9 r^(-1/2) (the estimate grows as h^2 per unit time),
+    /// within `ADAPTIVE_GROWTH`. A step that folds the chain is taken back and retried at a
+    /// quarter.
+    fn adaptive_step(&mut self, radius: f64) -> Result<f64> {
+        let tol = self.cfg.numerics.adaptive_tolerance();
+        let h_floor = self.h_floor;
+        let mut rejections = 0u32;
+        loop {
+            let chain = &mut self.chain;
+            let limit = chain.stability_limit();
+            let free = !chain.in_contact() && chain.gap() > 0.0 && chain.centre_height() > radius;
+            let h = if free {
+                FLIGHT_STABILITY_SHARE * limit
+            } else {
+                self.next_h.min(ADAPTIVE_STABILITY_SHARE * limit)
+            };
+            chain.checkpoint();
+            let ratio = match chain.step(h) {
+                Ok(()) => chain.last_error / (tol * h),
+                Err(Error::Simulation(_)) | Err(Error::UnstableStep { .. })
+                    if h > h_floor && rejections < MAX_REJECTIONS =>
+                {
+                    chain.rollback();
+                    chain.release();
+                    self.next_h = 0.25 * h;
+                    self.rejected += 1;
+                    rejections += 1;
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
+            let factor = if ratio > 0.0 {
+                0.9 / ratio.sqrt()
+            } else {
+                ADAPTIVE_GROWTH[1]
+            };
+            if !free && ratio > 1.0 && h > h_floor {
+                if rejections >= MAX_REJECTIONS {
+                    return Err(Error::Simulation(format!(
+                        "the adaptive step could not meet its tolerance at t = {:.6e} s \
+                         (step {h:.3e} s, error {ratio:.3e} times the tolerance)",
+                        chain.time()
+                    )));
+                }
+                chain.rollback();
+                chain.release();
+                self.next_h = h * factor.clamp(ADAPTIVE_GROWTH[0], 0.9);
+                self.rejected += 1;
+                rejections += 1;
+                continue;
+            }
+            chain.release();
+            if !free {
+                self.next_h = h * factor.clamp(ADAPTIVE_GROWTH[0], ADAPTIVE_GROWTH[1]);
+            }
+            return Ok(h);
+        }
+    }
+
+    /// Whether the bottom mass, now off the plate with the centre of mass `rise` [m] above
+    /// d/2 and rising, cannot reach the plate before the apex of the flight.
+    ///
+    /// Proof. From now to the apex the centre rises (it moves on the parabola of free fall:
+    /// the springs' forces cancel in the sum, and the vapour pushes only while the centre is
+    /// below d/2, where the contact area of either law is zero), so it stays at least `rise`
+    /// above d/2. The bottom mass sits d/2 + u below the centre, where u is the offset of
+    /// [`super::model::max_bottom_offset`], a function of the springs' stretches alone. Uniform
+    /// gravity does not act on the internal motion, so while the bottom is off the plate the
+    /// internal energy E (motion relative to the centre plus the springs' energy) is
+    /// conserved, and the elastic energy never exceeds it. Hence u <= U(E), the largest offset
+    /// of any shape with elastic energy E, and the bottom stays above the plate while
+    /// rise > U(E). The time stepping conserves E only approximately, so the bound is taken at
+    /// `ENERGY_MARGIN` times the current E; U grows with E, so the bound computed for a larger
+    /// energy is kept and reused while E stays below it.
+    fn cannot_touch_before_apex(&mut self, rise: f64) -> bool {
+        let e = self.chain.internal_energy();
+        if e > self.reach_cache.0 {
+            let cap = ENERGY_MARGIN * e;
+            self.reach_cache = (cap, self.chain.bottom_reach(cap));
+        }
+        rise > self.reach_cache.1
     }
 
     /// The impact's result and traces; runs it to its end first if needed.
@@ -483,6 +636,10 @@ impl ImpactRun {
             chain.time()
         } else {
             self.last_leave.unwrap_or(chain.time())
+        };
+        let dt = match cfg.numerics.effective_policy() {
+            StepPolicy::Fixed => dt,
+            StepPolicy::Adaptive => chain.time() / self.steps.max(1) as f64,
         };
         let sample_dt = self.sample_dt;
         let mut gap_samples = self.gap_samples;
@@ -525,8 +682,12 @@ impl ImpactRun {
             duration: chain.time(),
             steps: self.steps,
             dt,
+            dt_min: self.h_range.0.min(self.h_range.1),
+            dt_max: self.h_range.1,
+            rejected_steps: self.rejected,
             dt_halvings: self.dt_halvings,
             stepper: cfg.numerics.stepper,
+            policy: cfg.numerics.effective_policy(),
             n: p.n,
             hot: cfg.hot,
             wall_seconds: self.start.elapsed().as_secs_f64(),

@@ -16,7 +16,10 @@ pub use impact::{
     TraceRow, auto_dt, run_impact,
 };
 pub use model::{Chain, Event, Phase};
-pub use numerics::{ACCURACY_RANGE, DEFAULT_ACCURACY, DT_RANGE, Numerics, Stepper};
+pub use numerics::{
+    ACCURACY_RANGE, ADAPTIVE_TOLERANCE_PER_ACCURACY, DEFAULT_ACCURACY, DT_RANGE, Numerics,
+    StepPolicy, Stepper,
+};
 
 use crate::error::{Error, Result, check_count, check_range};
 use crate::material::{ContactArea, STANDARD_GRAVITY, Sphere};

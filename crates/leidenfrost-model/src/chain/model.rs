@@ -78,6 +78,8 @@ struct Scalars {
     pending: f64,
     lambda_min: f64,
     sum_y: f64,
+    /// Contact area at the current centre of mass [m^2].
+    area: f64,
 }
 
 /// The chain's state and its derived constants.
@@ -98,12 +100,17 @@ pub struct Chain {
     /// A kept earlier state: its buffer set and scalars.
     kept: Option<(usize, Scalars)>,
     s: Scalars,
-    /// sqrt(sum_j w_j^2) of `bottom_reach`, fixed by N.
-    reach_weight: f64,
+    /// The last half-step h [s] of the vapour's escape and its 1 - e^{-h/tau}.
+    decay_memo: std::cell::Cell<(f64, f64)>,
+    /// The last smallest stretch asked about and its stability limit [s].
+    limit_memo: std::cell::Cell<(f64, f64)>,
     /// Impulse the chain delivered to the plate in the last call to `step` [N s].
     pub last_plate_impulse: f64,
     /// Events located in the last call to `step`, with their times [s].
     pub last_events: Vec<(Event, f64)>,
+    /// Estimate of the local error of the heights in the last call to `step` [m] (see
+    /// [`Chain::step`]).
+    pub last_error: f64,
 }
 
 impl Chain {
@@ -150,25 +157,20 @@ impl Chain {
                 pending: 0.0,
                 lambda_min: 1.0,
                 sum_y: 0.0,
+                area: 0.0,
             },
-            reach_weight: {
-                let nf = n as f64;
-                (0..n - 1)
-                    .map(|j| ((nf - 1.0 - j as f64) / nf).powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            },
+            decay_memo: std::cell::Cell::new((f64::NAN, 0.0)),
+            limit_memo: std::cell::Cell::new((f64::NAN, 0.0)),
             last_plate_impulse: 0.0,
             last_events: Vec::new(),
+            last_error: 0.0,
         };
         let b = &mut chain.bufs[0];
-        let lambda_min = update_tensions(&b.y, &mut b.tp, params.kappa, 1.0 / delta);
-        let mut lanes = [0.0f64; LANES];
-        for (k, yk) in b.y[1..].iter().enumerate() {
-            lanes[k % LANES] += yk;
-        }
-        chain.s.sum_y = b.y[0] + (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
-        chain.s.lambda_min = lambda_min;
+        let zeros = vec![0.0; n + 1];
+        let pass = update_tensions(&b.y, &zeros, &mut b.tp, params.kappa, 1.0 / delta);
+        chain.s.sum_y = pass.sum_y(b.y[0]);
+        chain.s.area = params.contact_area_at(chain.s.sum_y / n as f64);
+        chain.s.lambda_min = pass.lambda_min;
         chain.bufs[1] = chain.bufs[0].clone();
         chain.bufs[2] = chain.bufs[0].clone();
         chain.check_folding()?;
@@ -321,7 +323,7 @@ impl Chain {
     /// Area [m^2] over which the vapour pushes, by the parameters' contact-area law at the
     /// centre of mass.
     pub fn contact_area(&self) -> f64 {
-        self.params.contact_area_at(self.centre_height())
+        self.s.area
     }
 
     /// Stored elastic energy of the springs [J]: W(lambda) = kappa delta (lambda^2/2 + 1/lambda - 3/2).
@@ -362,24 +364,25 @@ impl Chain {
     }
 
     /// Farthest the bottom mass can reach below its place in an unstrained chain, relative to
-    /// the centre of mass, with internal energy `e_int` [m]. Since W(lambda) >= kappa delta
-    /// (lambda - 1)^2 / 2 for every lambda > 0 and the bottom's offset is
-    /// delta sum_j w_j (lambda_j - 1) with w_j = (N-1-j)/N, Cauchy-Schwarz bounds it by
-    /// delta sqrt(sum w_j^2) sqrt(2 e_int / (kappa delta)).
+    /// the centre of mass, with internal energy `e_int` [m]: [`max_bottom_offset`] for this
+    /// chain.
     pub fn bottom_reach(&self, e_int: f64) -> f64 {
-        self.delta
-            * self.reach_weight
-            * (2.0 * e_int.max(0.0) / (self.params.kappa * self.delta)).sqrt()
+        self.delta * max_bottom_offset(self.len(), e_int / (self.params.kappa * self.delta))
     }
 
     /// Stability limit [s] for the current compression.
     pub fn stability_limit(&self) -> f64 {
-        match self.stepper {
-            Stepper::Explicit if self.surface => {
-                self.params.explicit_stability_limit(self.s.lambda_min)
-            }
-            _ => self.params.chain_stability_limit(self.s.lambda_min),
+        let lambda = self.s.lambda_min;
+        let (memo_lambda, memo_limit) = self.limit_memo.get();
+        if lambda == memo_lambda {
+            return memo_limit;
         }
+        let limit = match self.stepper {
+            Stepper::Explicit if self.surface => self.params.explicit_stability_limit(lambda),
+            _ => self.params.chain_stability_limit(lambda),
+        };
+        self.limit_memo.set((lambda, limit));
+        limit
     }
 
     fn check_folding(&self) -> Result<()> {
@@ -426,7 +429,16 @@ impl Chain {
             }
             Phase::Escape => {
                 let tau = self.params.tau;
-                let decay = -(-h / tau).exp_m1(); // 1 - e^{-h/tau}, accurate for small h/tau
+                // 1 - e^{-h/tau}, accurate for small h/tau; the last one is kept, since a
+                // step asks for the same half-step several times.
+                let (h_memo, d_memo) = self.decay_memo.get();
+                let decay = if h == h_memo {
+                    d_memo
+                } else {
+                    let d = -(-h / tau).exp_m1();
+                    self.decay_memo.set((h, d));
+                    d
+                };
                 (p0 * tau * decay, p0 * (1.0 - decay))
             }
         }
@@ -449,8 +461,14 @@ impl Chain {
         let (y0, v0) = (b.y[0], b.w[0]);
         let force = b.tp[1] + self.explicit_penalty(y0, v0);
         let v_half = v0 + 0.5 * h * (force / self.m - self.params.gravity) + j1 * area / self.m;
-        let v_drift = self.implicit_drift_velocity(h, y0, v_half);
-        y0 + h * v_drift
+        self.drift_bottom(h, y0, v_half).0
+    }
+
+    /// Height and velocity of the bottom mass after drifting `h` from `y0` at `v` with the
+    /// implicit stepper's penalty (if it applies).
+    fn drift_bottom(&self, h: f64, y0: f64, v: f64) -> (f64, f64) {
+        let vd = self.implicit_drift_velocity(h, y0, v);
+        (y0 + h * vd, vd)
     }
 
     /// Velocity the bottom mass drifts with over `h`: with the implicit stepper in contact, the
@@ -503,17 +521,42 @@ impl Chain {
         best
     }
 
-    /// Sub-step length in (0, h] after which the bottom mass sits exactly on `level`.
+    /// Sub-step length in (0, h] after which the bottom mass sits exactly on `level` (to
+    /// 1e-15 h, at or just past it). The bracket [0, h] is narrowed by false position with the
+    /// Illinois correction (a few evaluations for the smooth predicted path), falling back to
+    /// halving when a secant point lands outside it.
     fn solve_crossing(&self, h: f64, area: f64, level: f64) -> f64 {
         let f = |s: f64| self.predict_bottom(s, area) - level;
         let (mut lo, mut hi) = (0.0, h);
-        let f_lo = f(lo);
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if (f(mid) > 0.0) == (f_lo > 0.0) {
-                lo = mid;
+        let (mut f_lo, mut f_hi) = (f(lo), f(hi));
+        let lo_positive = f_lo > 0.0;
+        let mut last_side = 0i8;
+        for _ in 0..200 {
+            if hi - lo <= 1e-15 * h {
+                break;
+            }
+            let secant = hi - f_hi * (hi - lo) / (f_hi - f_lo);
+            let mid = if secant > lo && secant < hi {
+                secant
             } else {
-                hi = mid;
+                0.5 * (lo + hi)
+            };
+            let f_mid = f(mid);
+            if f_mid != 0.0 && (f_mid > 0.0) == lo_positive {
+                (lo, f_lo) = (mid, f_mid);
+                if last_side == -1 {
+                    f_hi *= 0.5;
+                }
+                last_side = -1;
+            } else {
+                (hi, f_hi) = (mid, f_mid);
+                if f_mid == 0.0 {
+                    break;
+                }
+                if last_side == 1 {
+                    f_lo *= 0.5;
+                }
+                last_side = 1;
             }
         }
         hi
@@ -544,11 +587,17 @@ impl Chain {
         };
         let pen = self.explicit_penalty(y0, v0);
         plate_impulse += pen * half;
+        let vapour_start = if self.hot {
+            self.s.pressure * area_start
+        } else {
+            0.0
+        };
+        let a_start = (f0 + vapour_start) / m;
         let (kick_per_force, kick_gravity) = (half / m, half * g);
         let mut v = v0 + (kick_per_force * f0 - kick_gravity);
         v += (half * pen + j1 * area_start) / m;
         // Drift; the implicit penalty acts here.
-        let v_drift = self.implicit_drift_velocity(h, y0, v);
+        let (y0_new, v_drift) = self.drift_bottom(h, y0, v);
         plate_impulse += m * (v_drift - v);
 
         // Masses 1..N-1: the pending half-kick and this step's first one together, and the
@@ -565,15 +614,21 @@ impl Chain {
             (2, 1) => (&*c, b),
             _ => unreachable!("distinct buffer sets"),
         };
-        let y0_new = y0 + h * v_drift;
-        let lanes = kick_and_drift(src, out, lag / m, lag * g, h);
+        kick_and_drift(src, out, lag / m, lag * g, h);
         out.w[0] = v_drift;
         out.y[0] = y0_new;
-        let lambda_min = update_tensions(&out.y, &mut out.tp, self.params.kappa, 1.0 / self.delta);
-        let sum_y = y0_new + (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+        let pass = update_tensions(
+            &out.y,
+            &src.tp,
+            &mut out.tp,
+            self.params.kappa,
+            1.0 / self.delta,
+        );
+        let (sum_y, lambda_min) = (pass.sum_y(y0_new), pass.lambda_min);
         self.cur = dst;
         self.s.time += h;
         self.s.sum_y = sum_y;
+        self.s.area = self.params.contact_area_at(sum_y / self.len() as f64);
         self.s.lambda_min = lambda_min;
         self.s.pending = half;
         self.check_folding()?;
@@ -588,6 +643,14 @@ impl Chain {
         let mut v = v_drift + (kick_per_force * f0 - kick_gravity);
         v += (half * pen + j2 * area_end) / m;
         self.bufs[dst].w[0] = v;
+        // Local error of the heights: kick-drift-kick errs by h^3 |da/dt| / 6 in position,
+        // estimated from the change of the accelerations over the step (a spring's tension
+        // change moves both its masses' accelerations by at most that over m; the bottom
+        // mass also feels the vapour).
+        let vapour_end = if self.hot { p_end * area_end } else { 0.0 };
+        let a_end = (f0 + vapour_end) / m;
+        let jerk_h = (2.0 * pass.max_change / m).max((a_end - a_start).abs());
+        self.last_error += h * h * jerk_h / 6.0;
         Ok(plate_impulse)
     }
 
@@ -620,6 +683,7 @@ impl Chain {
         }
         self.last_events.clear();
         self.last_plate_impulse = 0.0;
+        self.last_error = 0.0;
         let mut remaining = dt;
         for _ in 0..MAX_EVENTS_PER_STEP {
             let area = self.contact_area();
@@ -650,9 +714,8 @@ impl Chain {
 }
 
 /// Kick and drift of masses 1..N-1 from `src` into `out`: w += c (tp[i+1] - tp[i]) - g_kick,
-/// y += h w. Returns the sums of their new heights in `LANES` fixed lanes (mass 1 + k in lane
-/// k mod `LANES`).
-fn kick_and_drift(src: &Buffers, out: &mut Buffers, c: f64, g_kick: f64, h: f64) -> [f64; LANES] {
+/// y += h w.
+fn kick_and_drift(src: &Buffers, out: &mut Buffers, c: f64, g_kick: f64, h: f64) {
     let n = src.y.len();
     kick_and_drift_slices(
         &src.w[1..n],
@@ -666,94 +729,327 @@ fn kick_and_drift(src: &Buffers, out: &mut Buffers, c: f64, g_kick: f64, h: f64)
 
 /// [`kick_and_drift`] on slices (as arguments, so the compiler knows they do not overlap):
 /// `tp` is one longer than the others.
-#[inline(never)]
 fn kick_and_drift_slices(
     w: &[f64],
     y: &[f64],
     tp: &[f64],
     wo: &mut [f64],
     yo: &mut [f64],
-    [c, g_kick, h]: [f64; 3],
-) -> [f64; LANES] {
-    let n = w.len();
-    let (y, wo, yo) = (&y[..n], &mut wo[..n], &mut yo[..n]);
-    let mut sum = [0.0f64; LANES];
-    let one = |w: f64, y: f64, tl: f64, tr: f64| {
-        let wn = w + (c * (tr - tl) - g_kick);
-        (wn, y + h * wn)
-    };
-    let (tl, tr) = (&tp[..n], &tp[1..=n]);
-    let mut w_it = w.chunks_exact(LANES);
-    let mut y_it = y.chunks_exact(LANES);
-    let mut tl_it = tl.chunks_exact(LANES);
-    let mut tr_it = tr.chunks_exact(LANES);
-    let mut wo_it = wo.chunks_exact_mut(LANES);
-    let mut yo_it = yo.chunks_exact_mut(LANES);
-    for (((((w, y), tl), tr), wo), yo) in (&mut w_it)
-        .zip(&mut y_it)
-        .zip(&mut tl_it)
-        .zip(&mut tr_it)
-        .zip(&mut wo_it)
-        .zip(&mut yo_it)
-    {
-        for l in 0..LANES {
-            let (wn, yn) = one(w[l], y[l], tl[l], tr[l]);
-            wo[l] = wn;
-            yo[l] = yn;
-            sum[l] += yn;
-        }
+    k: [f64; 3],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { kick_and_drift_avx2(w, y, tp, wo, yo, k) };
     }
-    let rest = w_it
-        .remainder()
-        .iter()
-        .zip(y_it.remainder())
-        .zip(tl_it.remainder())
-        .zip(tr_it.remainder())
-        .zip(wo_it.into_remainder())
-        .zip(yo_it.into_remainder());
-    for (l, (((((w, y), tl), tr), wo), yo)) in rest.enumerate() {
-        let (wn, yn) = one(*w, *y, *tl, *tr);
-        *wo = wn;
-        *yo = yn;
-        sum[l] += yn;
-    }
-    sum
+    kick_and_drift_body(w, y, tp, wo, yo, k)
 }
 
-/// Tensions of every spring at heights `y` into `tp` (padded: tp[0] = tp[N] = 0); returns
-/// the smallest stretch.
-#[inline(never)]
-fn update_tensions(y: &[f64], tp: &mut [f64], kappa: f64, inv_delta: f64) -> f64 {
+/// [`kick_and_drift_body`] compiled for AVX2 (wider vectors, the same operations in the same
+/// order, no fused multiply-adds: bit for bit the same numbers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn kick_and_drift_avx2(
+    w: &[f64],
+    y: &[f64],
+    tp: &[f64],
+    wo: &mut [f64],
+    yo: &mut [f64],
+    k: [f64; 3],
+) {
+    kick_and_drift_body(w, y, tp, wo, yo, k)
+}
+
+#[inline(always)]
+fn kick_and_drift_body(
+    w: &[f64],
+    y: &[f64],
+    tp: &[f64],
+    wo: &mut [f64],
+    yo: &mut [f64],
+    [c, g_kick, h]: [f64; 3],
+) {
+    let n = w.len();
+    let (y, wo, yo) = (&y[..n], &mut wo[..n], &mut yo[..n]);
+    let (tl, tr) = (&tp[..n], &tp[1..=n]);
+    for ((((w, y), (tl, tr)), wo), yo) in w
+        .iter()
+        .zip(y)
+        .zip(tl.iter().zip(tr))
+        .zip(wo.iter_mut())
+        .zip(yo.iter_mut())
+    {
+        let wn = w + (c * (tr - tl) - g_kick);
+        *wo = wn;
+        *yo = y + h * wn;
+    }
+}
+
+/// What the tension pass finds besides the tensions.
+#[derive(Debug, Clone, Copy)]
+struct TensionPass {
+    /// Smallest stretch [-].
+    lambda_min: f64,
+    /// Largest change of a tension from the old ones [N].
+    max_change: f64,
+    /// Sums of the heights of masses 1..N-1, mass 1 + k in lane k mod `LANES` [m].
+    sums: [f64; LANES],
+}
+
+impl TensionPass {
+    /// Sum of all heights, with the bottom's `y0` [m] (fixed order of the additions).
+    fn sum_y(&self, y0: f64) -> f64 {
+        y0 + (self.sums[0] + self.sums[1]) + (self.sums[2] + self.sums[3])
+    }
+}
+
+/// Tensions of every spring at heights `y` into `tp` (padded: tp[0] = tp[N] = 0), with the
+/// smallest stretch, the largest change from the tensions `old` and the heights' sums.
+fn update_tensions(
+    y: &[f64],
+    old: &[f64],
+    tp: &mut [f64],
+    kappa: f64,
+    inv_delta: f64,
+) -> TensionPass {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { update_tensions_avx2(y, old, tp, kappa, inv_delta) };
+    }
+    update_tensions_body(y, old, tp, kappa, inv_delta)
+}
+
+/// [`update_tensions_body`] compiled for AVX2 (bit for bit the same numbers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn update_tensions_avx2(
+    y: &[f64],
+    old: &[f64],
+    tp: &mut [f64],
+    kappa: f64,
+    inv_delta: f64,
+) -> TensionPass {
+    update_tensions_body(y, old, tp, kappa, inv_delta)
+}
+
+#[inline(always)]
+fn update_tensions_body(
+    y: &[f64],
+    old: &[f64],
+    tp: &mut [f64],
+    kappa: f64,
+    inv_delta: f64,
+) -> TensionPass {
     let n = y.len();
     let mut lmin = [f64::INFINITY; LANES];
-    let tension = |lo: f64, hi: f64| {
-        let lambda = (hi - lo) * inv_delta;
-        let inv = 1.0 / lambda;
-        (lambda, kappa * (lambda - inv * inv))
+    let mut dmax = [0.0f64; LANES];
+    let mut sums = [0.0f64; LANES];
+    // The rest of a spring's work once its reciprocal stretch `inv` is known.
+    let mut finish = |l: usize, lambda: f64, inv: f64, hi: f64, old: f64| {
+        let tension = kappa * (lambda - inv * inv);
+        lmin[l] = if lambda < lmin[l] { lambda } else { lmin[l] };
+        let d = (tension - old).abs();
+        dmax[l] = if d > dmax[l] { d } else { dmax[l] };
+        sums[l] += hi;
+        tension
     };
     let (lo, hi) = (&y[..n - 1], &y[1..n]);
+    let old = &old[1..n];
     let t = &mut tp[1..n];
-    let mut lo_it = lo.chunks_exact(LANES);
-    let mut hi_it = hi.chunks_exact(LANES);
-    let mut t_it = t.chunks_exact_mut(LANES);
-    for ((lo, hi), t) in (&mut lo_it).zip(&mut hi_it).zip(&mut t_it) {
+    // Two chunks of LANES springs at a time share one division (the slowest operation here):
+    // with p = a b, 1/a = b / p and 1/b = a / p, within 2 ulp.
+    const PAIR: usize = 2 * LANES;
+    let mut lo_it = lo.chunks_exact(PAIR);
+    let mut hi_it = hi.chunks_exact(PAIR);
+    let mut old_it = old.chunks_exact(PAIR);
+    let mut t_it = t.chunks_exact_mut(PAIR);
+    for (((lo, hi), old), t) in (&mut lo_it).zip(&mut hi_it).zip(&mut old_it).zip(&mut t_it) {
+        let mut a = [0.0f64; LANES];
+        let mut b = [0.0f64; LANES];
+        let mut q = [0.0f64; LANES];
         for l in 0..LANES {
-            let (lambda, tension) = tension(lo[l], hi[l]);
-            t[l] = tension;
-            lmin[l] = if lambda < lmin[l] { lambda } else { lmin[l] };
+            a[l] = (hi[l] - lo[l]) * inv_delta;
+            b[l] = (hi[l + LANES] - lo[l + LANES]) * inv_delta;
+            q[l] = 1.0 / (a[l] * b[l]);
+        }
+        for l in 0..LANES {
+            t[l] = finish(l, a[l], q[l] * b[l], hi[l], old[l]);
+        }
+        for l in 0..LANES {
+            t[l + LANES] = finish(l, b[l], q[l] * a[l], hi[l + LANES], old[l + LANES]);
         }
     }
     let rest = lo_it
         .remainder()
         .iter()
         .zip(hi_it.remainder())
+        .zip(old_it.remainder())
         .zip(t_it.into_remainder());
-    for (l, ((lo, hi), t)) in rest.enumerate() {
-        let (lambda, tension) = tension(*lo, *hi);
-        *t = tension;
-        lmin[l] = if lambda < lmin[l] { lambda } else { lmin[l] };
+    for (k, (((lo, hi), old), t)) in rest.enumerate() {
+        let lambda = (hi - lo) * inv_delta;
+        *t = finish(k % LANES, lambda, 1.0 / lambda, *hi, *old);
     }
     tp[0] = 0.0;
     tp[n] = 0.0;
-    lmin[0].min(lmin[1]).min(lmin[2].min(lmin[3]))
+    TensionPass {
+        lambda_min: lmin[0].min(lmin[1]).min(lmin[2].min(lmin[3])),
+        max_change: dmax[0].max(dmax[1]).max(dmax[2].max(dmax[3])),
+        sums,
+    }
+}
+
+/// Largest offset, in rest lengths, of the bottom mass of an `n`-mass chain below its place in
+/// the unstrained chain relative to the centre of mass, over every shape whose elastic energy is
+/// at most `e` (in units of kappa delta) [-].
+///
+/// With stretches lambda_j = 1 + s_j of the springs j = 0..n-2, the bottom sits
+/// sum_j w_j (1 + s_j) rest lengths below the centre, w_j = (n-1-j)/n, so the offset is
+/// u = sum_j w_j s_j, and the energy is sum_j phi(s_j) with
+/// phi(s) = W(1+s)/(kappa delta) = (1+s)^2/2 + 1/(1+s) - 3/2, convex. The largest u under
+/// sum phi <= e has every s_j >= 0 (a compression only lowers u) and, by the Lagrange
+/// condition, phi'(s_j) = lambda_j - lambda_j^-2 = w_j / mu with one mu > 0 for which the
+/// energy is exactly e. The energy is decreasing in mu, so mu is found by a safeguarded Newton
+/// iteration in log mu and taken on the side of at least e (a larger offset): the answer is an
+/// upper bound. It is below the Cauchy-Schwarz bound from phi(s) >= s^2 / 2,
+/// sqrt(2 e sum w_j^2), by a factor up to sqrt(3) (phi ~ 3 s^2 / 2 for small strains).
+pub fn max_bottom_offset(n: usize, e: f64) -> f64 {
+    if e.is_nan() || e <= 0.0 || n < 2 {
+        return 0.0;
+    }
+    let nf = n as f64;
+    let weights = (0..n - 1).map(|j| (nf - 1.0 - j as f64) / nf);
+    // Stretch with lambda - lambda^-2 = c (c > 0), by Newton from 1 + c/3, below the root
+    // (the slope 1 + 2 lambda^-3 is at most 3): the function is concave and increasing, so
+    // Newton from below climbs to the root without overshooting it.
+    let stretch = |c: f64| {
+        let mut l = 1.0 + c / 3.0;
+        for _ in 0..60 {
+            let f = l - 1.0 / (l * l) - c;
+            let step = f / (1.0 + 2.0 / (l * l * l));
+            l -= step;
+            if step.abs() <= 1e-15 * l {
+                break;
+            }
+        }
+        l
+    };
+    // Energy, offset and d(energy)/d(ln mu) at mu.
+    let eval = |mu: f64| {
+        let (mut energy, mut offset, mut slope) = (0.0, 0.0, 0.0);
+        for w in weights.clone() {
+            let c = w / mu;
+            let l = stretch(c);
+            energy += 0.5 * l * l + 1.0 / l - 1.5;
+            offset += w * (l - 1.0);
+            // d phi / d ln mu = phi'(l) dl/dc dc/d ln mu = c * (-c) / (1 + 2 l^-3).
+            slope -= c * c / (1.0 + 2.0 / (l * l * l));
+        }
+        (energy, offset, slope)
+    };
+    // Small-strain guess: phi ~ 3 s^2 / 2, s_j = w_j / (3 mu).
+    let sum_w2: f64 = weights.clone().map(|w| w * w).sum();
+    let mut ln_mu = (sum_w2 / (6.0 * e)).sqrt().ln();
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY); // energy >= e at lo, < e at hi
+    let mut best: Option<f64> = None;
+    for _ in 0..200 {
+        let (energy, offset, slope) = eval(ln_mu.exp());
+        if energy >= e {
+            lo = ln_mu;
+            best = Some(offset);
+            if energy <= e * (1.0 + 1e-9) {
+                break;
+            }
+        } else {
+            hi = ln_mu;
+        }
+        let newton = ln_mu - (energy - e) / slope;
+        ln_mu = if newton > lo && newton < hi && newton.is_finite() {
+            newton
+        } else if lo.is_finite() && hi.is_finite() {
+            0.5 * (lo + hi)
+        } else if lo.is_finite() {
+            lo + 1.0
+        } else {
+            hi - 1.0
+        };
+    }
+    // The Cauchy-Schwarz bound, should the iteration not have bracketed the root.
+    best.unwrap_or_else(|| (2.0 * e * sum_w2).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn phi(s: f64) -> f64 {
+        let l = 1.0 + s;
+        0.5 * l * l + 1.0 / l - 1.5
+    }
+
+    #[test]
+    fn bottom_offset_bound_is_sharp_for_small_strains_and_below_cauchy_schwarz() {
+        let n = 201usize;
+        let nf = n as f64;
+        let sum_w2: f64 = (0..n - 1)
+            .map(|j| ((nf - 1.0 - j as f64) / nf).powi(2))
+            .sum();
+        for e in [1e-12, 1e-6, 1e-3, 1.0, 1e2, 1e4] {
+            let u = max_bottom_offset(n, e);
+            let cs = (2.0 * e * sum_w2).sqrt();
+            assert!(u > 0.0 && u < cs, "e = {e}: {u} vs Cauchy-Schwarz {cs}");
+            if e <= 1e-6 {
+                // phi ~ 3 s^2 / 2: the bound is Cauchy-Schwarz's over sqrt(3).
+                let small = (2.0 * e * sum_w2 / 3.0).sqrt();
+                assert!((u / small - 1.0).abs() < 1e-3, "e = {e}: {u} vs {small}");
+            }
+        }
+    }
+
+    #[test]
+    fn no_shape_within_the_energy_reaches_beyond_the_bound() {
+        // Random stretch patterns scaled to the energy budget, and the optimiser's own shape
+        // perturbed: none puts the bottom farther down than the bound.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for &n in &[3usize, 11, 201] {
+            let nf = n as f64;
+            let w: Vec<f64> = (0..n - 1).map(|j| (nf - 1.0 - j as f64) / nf).collect();
+            for e in [1e-4, 0.1, 10.0] {
+                let bound = max_bottom_offset(n, e);
+                let mut best: f64 = 0.0;
+                for _ in 0..2000 {
+                    let dir: Vec<f64> = w
+                        .iter()
+                        .map(|wj| wj.powf(rng.random_range(0.5..2.0)) * rng.random_range(-0.2..1.0))
+                        .collect();
+                    // Scale the pattern until its energy is e (bisection on the scale).
+                    let energy = |k: f64| dir.iter().map(|d| phi((k * d).max(-0.99))).sum::<f64>();
+                    let (mut lo, mut hi) = (0.0, 1.0);
+                    while energy(hi) < e {
+                        hi *= 2.0;
+                    }
+                    for _ in 0..80 {
+                        let mid = 0.5 * (lo + hi);
+                        if energy(mid) < e {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    let u: f64 = dir
+                        .iter()
+                        .zip(&w)
+                        .map(|(d, wj)| wj * (lo * d).max(-0.99))
+                        .sum();
+                    best = best.max(u);
+                }
+                assert!(
+                    best <= bound,
+                    "N = {n}, e = {e}: shape reaches {best} > {bound}"
+                );
+                assert!(best > 0.5 * bound, "N = {n}, e = {e}: {best} vs {bound}");
+            }
+        }
+    }
 }

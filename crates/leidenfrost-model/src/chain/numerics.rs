@@ -1,5 +1,6 @@
-//! How the chain's equations are stepped: the stepper, the time step and the accuracy target.
-//! One place owns their defaults and ranges; the command line and the scenes use these.
+//! How the chain's equations are stepped: the stepper, the step policy, the time step and the
+//! accuracy target. One place owns their defaults and ranges; the command line and the scenes
+//! use these.
 
 use crate::error::{Result, check_range};
 use serde::{Deserialize, Serialize};
@@ -39,23 +40,85 @@ impl std::str::FromStr for Stepper {
     }
 }
 
-/// Default accuracy target: steps per bond transit time delta/c.
-pub const DEFAULT_ACCURACY: f64 = 10.0;
+/// How the step size is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StepPolicy {
+    /// One step for the whole impact: `dt`, or chosen from the accuracy target.
+    Fixed,
+    /// Error-controlled steps: each step's local error estimate (from the change of every
+    /// spring's tension and of the bottom mass's acceleration over it) is kept below a
+    /// tolerance per unit time set by the accuracy target; a step beyond it is taken back and
+    /// retried shorter. While the chain is off the plate and above it (centre higher than d/2,
+    /// no vapour force) the steps are a fixed share of the stability limit. The default.
+    #[default]
+    Adaptive,
+}
+
+impl StepPolicy {
+    /// Every policy's name, as on the command line and in scenes.
+    pub const NAMES: [&'static str; 2] = ["fixed", "adaptive"];
+
+    /// Lower-case name, as on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            StepPolicy::Fixed => "fixed",
+            StepPolicy::Adaptive => "adaptive",
+        }
+    }
+}
+
+impl std::str::FromStr for StepPolicy {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "fixed" => Ok(StepPolicy::Fixed),
+            "adaptive" => Ok(StepPolicy::Adaptive),
+            _ => Err(format!("one of {:?}", Self::NAMES)),
+        }
+    }
+}
+
+/// Default accuracy target: the relative error of the rebound height [-].
+pub const DEFAULT_ACCURACY: f64 = 2.5e-3;
 
 /// Accepted range of a fixed chain time step [s].
 pub const DT_RANGE: [f64; 2] = [1e-12, 1e-3];
 
-/// Accepted range of the accuracy target [steps per bond transit time].
-pub const ACCURACY_RANGE: [f64; 2] = [1e-3, 1e6];
+/// Accepted range of the accuracy target [relative rebound error].
+pub const ACCURACY_RANGE: [f64; 2] = [1e-6, 0.1];
+
+/// Tolerance of the adaptive policy per unit of accuracy target [m/s]: the local error of the
+/// heights per unit time allowed for a target relative rebound error of 1. Measured: over the
+/// 40 heights of Fig. 4d (2 mm - 10 cm, hot and cold, N = 201) the largest rebound error
+/// against the explicit dt = 1e-8 s reference stays below the target for targets from 1e-4 to
+/// 1e-2 (README, "Speed and accuracy").
+pub const ADAPTIVE_TOLERANCE_PER_ACCURACY: f64 = 0.6;
+
+/// Fixed step, in bond transit times delta/c, that meets an accuracy target of
+/// `FIXED_REFERENCE_ACCURACY` over the Fig. 4d heights (measured, N = 201); other targets
+/// scale it by (target / reference)^`FIXED_ACCURACY_EXPONENT`, the measured slope of the
+/// largest rebound error against the step.
+pub const FIXED_STEP_PER_TRANSIT: f64 = 0.047;
+
+/// The accuracy target [-] that a fixed step of `FIXED_STEP_PER_TRANSIT` transit times meets.
+pub const FIXED_REFERENCE_ACCURACY: f64 = 2.5e-3;
+
+/// Exponent of the fixed step's dependence on the accuracy target (the largest rebound error
+/// over Fig. 4d's heights grows as the step to the power 1 / this).
+pub const FIXED_ACCURACY_EXPONENT: f64 = 0.75;
 
 /// How the chain is stepped.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Numerics {
     /// Time-stepping scheme.
     pub stepper: Stepper,
-    /// Fixed time step [s]; `None` chooses one from the stability limit and `accuracy`.
+    /// How the step size is chosen when `dt` is left out.
+    pub policy: StepPolicy,
+    /// Fixed time step [s]: given, it is the step (whatever `policy`); `None` lets `policy`
+    /// choose the steps from the stability limit and `accuracy`.
     pub dt: Option<f64>,
-    /// Accuracy target of the automatic step: steps per bond transit time delta/c [-].
+    /// Accuracy target: the relative error of the rebound height the numerics aim at [-].
     pub accuracy: f64,
 }
 
@@ -63,6 +126,7 @@ impl Default for Numerics {
     fn default() -> Self {
         Numerics {
             stepper: Stepper::default(),
+            policy: StepPolicy::default(),
             dt: None,
             accuracy: DEFAULT_ACCURACY,
         }
@@ -70,6 +134,25 @@ impl Default for Numerics {
 }
 
 impl Numerics {
+    /// The paper's fixed-step numerics at `dt` [s] with `stepper`.
+    pub fn fixed(stepper: Stepper, dt: f64) -> Self {
+        Numerics {
+            stepper,
+            policy: StepPolicy::Fixed,
+            dt: Some(dt),
+            ..Numerics::default()
+        }
+    }
+
+    /// The policy in force: fixed when a step is given, else `policy`.
+    pub fn effective_policy(&self) -> StepPolicy {
+        if self.dt.is_some() {
+            StepPolicy::Fixed
+        } else {
+            self.policy
+        }
+    }
+
     /// Refuses a time step or accuracy target outside its range, naming `dt` or `accuracy`.
     pub fn validate(&self) -> Result<()> {
         if let Some(dt) = self.dt {
@@ -81,5 +164,16 @@ impl Numerics {
             ACCURACY_RANGE[0],
             ACCURACY_RANGE[1],
         )
+    }
+
+    /// Tolerance of the adaptive policy [m/s]: local error of the heights per unit time.
+    pub fn adaptive_tolerance(&self) -> f64 {
+        ADAPTIVE_TOLERANCE_PER_ACCURACY * self.accuracy
+    }
+
+    /// The fixed policy's step for the accuracy target, in bond transit times [-].
+    pub fn fixed_step_in_transits(&self) -> f64 {
+        FIXED_STEP_PER_TRANSIT
+            * (self.accuracy / FIXED_REFERENCE_ACCURACY).powf(FIXED_ACCURACY_EXPONENT)
     }
 }

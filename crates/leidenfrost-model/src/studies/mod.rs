@@ -5,7 +5,9 @@ mod presets;
 
 pub use presets::{AlphaPlan, ConvergePlan, KappaPlan, SweepPlan, TradeoffPlan};
 
-use crate::chain::{ChainParams, ImpactConfig, ImpactResult, Numerics, Stepper, run_impact};
+use crate::chain::{
+    ChainParams, ImpactConfig, ImpactResult, Numerics, StepPolicy, Stepper, run_impact,
+};
 use crate::error::{Error, Result};
 use crate::grid::log_space;
 use crate::material::impact_speed;
@@ -373,6 +375,7 @@ pub fn tradeoff(
         let p = ChainParams { n, ..*params };
         let num = Numerics {
             stepper,
+            policy: StepPolicy::Fixed,
             dt,
             ..Numerics::default()
         };
