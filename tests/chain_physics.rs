@@ -1,6 +1,9 @@
 //! The chain model's physics: conservation, limits, the paper's single-impact numbers.
 
-use leidenfrost::chain::{Chain, ChainParams, ImpactConfig, Stepper, run_impact};
+use leidenfrost::chain::{
+    Chain, ChainParams, DEFAULT_ACCURACY, ImpactConfig, ImpactRun, Numerics, StepPolicy, Stepper,
+    run_impact,
+};
 use leidenfrost::error::Error;
 use leidenfrost::material::impact_speed;
 
@@ -234,9 +237,15 @@ fn check_extreme(label: &str, cfg: &ImpactConfig, expect: Expect) {
 #[test]
 fn extremes_end_with_a_result_or_the_named_error() {
     // Tiny and huge drops, N from 3 to 2001, a build-up 70x the paper's, an escape 5e4x faster:
-    // every one of these runs to a finite result (the automatic step halves where the chain
-    // stiffens: up to 5 times here).
-    for h in [1e-5, 1.0] {
+    // every one of these runs to a finite result under either step policy (the adaptive one
+    // takes back steps that fold the chain; the fixed one halves its automatic step where the
+    // chain stiffens: up to 5 times here).
+    for (h, policy) in [
+        (1e-5, StepPolicy::Adaptive),
+        (1.0, StepPolicy::Adaptive),
+        (1e-5, StepPolicy::Fixed),
+        (1.0, StepPolicy::Fixed),
+    ] {
         let mut cases = vec![(h, 3, 1.5e8, 5e-5), (h, 2001, 1.5e8, 5e-5)];
         cases.push((h, 201, 1e10, 5e-5));
         cases.push((h, 201, 1.5e8, 1e-9));
@@ -248,10 +257,13 @@ fn extremes_end_with_a_result_or_the_named_error() {
                     continue;
                 }
                 let mut cfg = ImpactConfig::new(h, hot);
+                cfg.numerics.policy = policy;
                 cfg.params.n = n;
                 cfg.params.alpha = alpha;
                 cfg.params.tau = tau;
-                let label = format!("H = {h} m, N = {n}, alpha = {alpha}, tau = {tau}, hot {hot}");
+                let label = format!(
+                    "{policy:?}: H = {h} m, N = {n}, alpha = {alpha}, tau = {tau}, hot {hot}"
+                );
                 check_extreme(&label, &cfg, Expect::Result);
             }
         }
@@ -291,4 +303,161 @@ fn invalid_parameters_are_refused_with_their_name() {
     assert!(run_impact(&cfg).unwrap_err().to_string().contains("height"));
     cfg.drop_height = f64::NAN;
     assert!(run_impact(&cfg).is_err());
+}
+
+/// Drop heights of Fig. 4d's sweep (40 from 2 mm to 10 cm) at these indices: the ends, 1 cm,
+/// 3.3 cm, and 5.48 cm, where a late near-miss of the ringing bottom (0.3 um) makes the hot
+/// rebound the most sensitive to the time step of all 40.
+fn sweep_heights(indices: &[usize]) -> Vec<f64> {
+    let all = leidenfrost::studies::SweepPlan::default()
+        .heights()
+        .unwrap();
+    indices.iter().map(|&i| all[i]).collect()
+}
+
+/// Hot and cold rebound heights of a converged run: fixed implicit steps of 1e-7 s (within
+/// 1e-5 of the explicit dt = 1e-8 s reference on these heights).
+fn converged(h: f64) -> (f64, f64) {
+    let run = |hot| {
+        let mut cfg = ImpactConfig::new(h, hot);
+        cfg.numerics = Numerics::fixed(Stepper::Implicit, 1e-7);
+        run_impact(&cfg).unwrap().result.rebound_height
+    };
+    (run(true), run(false))
+}
+
+#[test]
+fn default_numerics_meet_the_bar_and_their_accuracy_target_against_converged_runs() {
+    // The bar: rebound within 1 % and injection within 2 % of converged, at every
+    // height; and the accuracy target's meaning: the rebound error stays below --accuracy
+    // (here for both policies and three targets).
+    let heights = sweep_heights(&[0, 16, 29, 33, 39]);
+    let reference: Vec<(f64, f64)> = heights.iter().map(|&h| converged(h)).collect();
+    for policy in [StepPolicy::Adaptive, StepPolicy::Fixed] {
+        for accuracy in [1e-3, DEFAULT_ACCURACY, 1e-2] {
+            let num = Numerics {
+                policy,
+                accuracy,
+                ..Numerics::default()
+            };
+            for (&h, &(ref_hot, ref_cold)) in heights.iter().zip(&reference) {
+                let run = |hot| {
+                    let mut cfg = ImpactConfig::new(h, hot);
+                    cfg.numerics = num;
+                    run_impact(&cfg).unwrap().result.rebound_height
+                };
+                let (hot, cold) = (run(true), run(false));
+                let reb = (hot / ref_hot - 1.0)
+                    .abs()
+                    .max((cold / ref_cold - 1.0).abs());
+                let inj = ((hot - cold) / (ref_hot - ref_cold) - 1.0).abs();
+                let label = format!("{policy:?}, accuracy {accuracy:e}, H = {h:.4} m");
+                assert!(reb <= accuracy, "{label}: rebound error {reb:.3e}");
+                if accuracy == DEFAULT_ACCURACY {
+                    assert!(reb < 0.01 && inj < 0.02, "{label}: {reb:.3e}, {inj:.3e}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn an_ended_impact_never_touches_again_before_its_apex() {
+    // The end test's promise, checked by flying the chain on from where the impact ended to
+    // the apex of its flight: the bottom stays above the plate the whole way.
+    for h in sweep_heights(&[0, 10, 20, 29, 33, 39]) {
+        for hot in [false, true] {
+            let mut run = ImpactRun::start(&ImpactConfig::new(h, hot)).unwrap();
+            run.advance_to(f64::INFINITY).unwrap();
+            let mut chain = run.chain().clone();
+            let mut lowest = f64::INFINITY;
+            while chain.centre_velocity() > 0.0 {
+                chain.step(0.2 * chain.stability_limit()).unwrap();
+                assert!(
+                    chain.last_events.is_empty(),
+                    "H = {h}, hot {hot}: touched again"
+                );
+                lowest = lowest.min(chain.gap());
+            }
+            assert!(lowest > 0.0, "H = {h}, hot {hot}: lowest gap {lowest}");
+        }
+    }
+}
+
+#[test]
+fn adaptive_steps_are_large_in_flight() {
+    // One trace row per step: the steps are the times between rows. After the last lift-off
+    // the chain flies free and the steps are a share of the stability limit, several times
+    // the error-controlled steps of the contact.
+    let mut cfg = ImpactConfig::new(0.035, true);
+    cfg.trace_interval = Some(1e-12);
+    let imp = run_impact(&cfg).unwrap();
+    let r = &imp.result;
+    assert_eq!(r.policy, StepPolicy::Adaptive);
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let steps = |keep: &dyn Fn(f64) -> bool| {
+        median(
+            imp.trace
+                .windows(2)
+                .filter(|w| keep(w[1].t))
+                .map(|w| w[1].t - w[0].t)
+                .collect(),
+        )
+    };
+    let contact = steps(&|t| t < r.contact_time);
+    let flight = steps(&|t| t > r.contact_time + 1e-4);
+    assert!(
+        flight > 3.0 * contact,
+        "flight {flight:e} s vs contact {contact:e} s"
+    );
+    assert!(
+        r.dt_min < 0.5 * r.dt && r.dt_max > 3.0 * r.dt,
+        "{} {} {}",
+        r.dt_min,
+        r.dt,
+        r.dt_max
+    );
+}
+
+#[test]
+fn a_step_taken_back_leaves_the_chain_as_it_was() {
+    let p = ChainParams::default();
+    let mut c = Chain::new(p, Stepper::Implicit, true, true, 0.0, -0.8).unwrap();
+    for _ in 0..300 {
+        c.step(1e-6).unwrap();
+    }
+    let (y, v, t, pressure) = (c.heights().to_vec(), c.velocities(), c.time(), c.pressure());
+    c.checkpoint();
+    for _ in 0..5 {
+        c.step(2e-6).unwrap();
+    }
+    c.rollback();
+    c.release();
+    assert_eq!(c.heights(), &y[..]);
+    assert_eq!(c.velocities(), v);
+    assert_eq!((c.time(), c.pressure()), (t, pressure));
+    // And stepping on from there gives what stepping from the original would.
+    let mut fresh = c.clone();
+    c.step(1e-6).unwrap();
+    fresh.step(1e-6).unwrap();
+    assert_eq!(c.heights(), fresh.heights());
+}
+
+#[test]
+fn explicit_adaptive_steps_stay_within_the_stability_limit() {
+    // The adaptive policy never asks the explicit stepper for a step beyond its limit: the
+    // impact runs to a result, with every step at most half the unstrained chain's limit.
+    let mut cfg = ImpactConfig::new(0.035, true);
+    cfg.numerics.stepper = Stepper::Explicit;
+    let r = run_impact(&cfg).unwrap().result;
+    let limit = cfg.params.explicit_stability_limit(1.0);
+    assert!(
+        r.dt_max <= 0.5 * limit * (1.0 + 1e-12),
+        "{} vs {limit}",
+        r.dt_max
+    );
+    assert!(r.rebound_height.is_finite() && r.rebound_height > 0.0);
 }

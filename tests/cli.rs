@@ -121,6 +121,10 @@ fn flags_a_command_would_ignore_are_refused() {
             "--accuracy",
         ),
         (
+            vec!["impact", "--dt", "1e-6", "--policy", "adaptive"],
+            "--policy",
+        ),
+        (
             vec!["impact", "--trace-interval", "1e-5"],
             "--trace-interval",
         ),
@@ -146,6 +150,17 @@ fn flags_a_command_would_ignore_are_refused() {
     // Given where they are used, the same flags are honoured.
     let v = json(&["impact", "--dt", "1e-6", "--json"]);
     assert_eq!(v["dt"], 1e-6);
+    assert_eq!(v["policy"], "fixed");
+    for policy in ["adaptive", "fixed"] {
+        let v = json(&["impact", "--policy", policy, "--accuracy", "1e-2", "--json"]);
+        assert_eq!(v["policy"], policy);
+        assert!(v["rebound_height"].as_f64().unwrap() > 0.0);
+    }
+    // The accuracy target is a relative error now: the old steps-per-transit values are out
+    // of its range and refused with it.
+    let out = run(&["impact", "--accuracy", "10", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--accuracy"));
     let v = json(&["converge", "--ns", "11,21", "--json"]);
     assert_eq!(v["points"].as_array().unwrap().len(), 2);
 }

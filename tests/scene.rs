@@ -438,6 +438,12 @@ fn out_of_range_values_are_refused_with_key_line_and_range() {
         "model.beta_s",
     );
     assert_refused(&format!("{sphere}[model]\ndt = 1.0\n"), 4, "model.dt");
+    // The accuracy target is a relative rebound error: the old steps per transit are refused.
+    assert_refused(
+        &format!("{sphere}[model]\naccuracy = 10\n"),
+        4,
+        "model.accuracy",
+    );
     assert_refused(
         &format!("{sphere}[model]\nrestitution = 2\n"),
         4,

@@ -329,6 +329,7 @@ fn run_member(m: &Member, dir: &Path, opts: &RunOptions) -> Result<bool> {
         // Machine-dependent: kept in member.json only, so that outputs are reproducible.
         o.remove("wall_seconds");
         o.remove("realtime_factor");
+        o.remove("chain_wall_seconds");
         let stats = sampler.into_tracks().stats(
             &StatsOptions::new(m.scene.sphere.diameter, super::tracks::arena_of(&m.scene)),
             "the member's tracks",

@@ -398,6 +398,14 @@ pub struct TradeoffArgs {
     height: f64,
     #[command(flatten)]
     model: ModelArgs,
+    /// Further drop heights [m], comma-separated, at which each setting's errors are also
+    /// measured (against the reference at each; the worst is reported and drawn), e.g. the
+    /// Fig. 4d range; the wall time stays that of --height.
+    #[arg(long, value_delimiter = ',')]
+    error_heights: Vec<f64>,
+    /// Fig. 4d's heights (`sweep`'s 40 from 2 mm to 10 cm) as --error-heights.
+    #[arg(long, conflicts_with = "error_heights")]
+    sweep_heights: bool,
     /// Draw relative error vs wall time to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
@@ -413,7 +421,7 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
     refuse_given(
         m,
         &["n"],
-        "its plan sets N: 201 for the reference and the steps, 51, 101 and 401 beside",
+        "its plan sets N: 201 for the reference and the steps, 51, 101, 151 and 401 beside",
     )?;
     refuse_given(m, &["youngs_modulus"], NO_HERTZ)?;
     let mut out = Outputs::new();
@@ -425,8 +433,17 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
     }
     check_range("--height", a.height, 0.0, 100.0)?;
     let params = a.model.params().map_err(flag_named)?;
+    for &h in &a.error_heights {
+        check_range("--error-heights", h, 0.0, 100.0)?;
+    }
+    let error_heights = if a.sweep_heights {
+        SweepPlan::default().heights()?
+    } else {
+        a.error_heights.clone()
+    };
     let plan = TradeoffPlan {
         height: a.height,
+        error_heights,
         ..TradeoffPlan::default()
     };
     let (rows, refused) = studies::tradeoff(&params, &plan).map_err(flag_named)?;
@@ -437,31 +454,45 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
         out.write(path, |tmp| plot::tradeoff(tmp, &rows))?;
     }
     out.commit()?;
-    let default = rows.iter().find(|r| r.automatic && r.n == 201);
+    let default = rows.iter().find(|r| r.default);
     let value = json!({
         "drop_height": a.height,
-        "reference": { "stepper": "explicit", "dt": REFERENCE_DT, "n": 201 },
+        "reference": { "stepper": "explicit", "policy": "fixed", "dt": REFERENCE_DT, "n": 201 },
         "rows": rows,
         "default_speedup": default.map(|r| r.speedup),
         "default_rebound_error": default.map(|r| r.rebound_error),
+        "default_injection_error": default.map(|r| r.injection_error),
+        "default_worst_rebound_error": default.and_then(|r| r.worst_rebound_error),
+        "default_worst_injection_error": default.and_then(|r| r.worst_injection_error),
         "refused": refused,
     });
     print(a.json, value, || {
         let mut s = String::from(
-            "stepper   N    dt_s      wall_s    steps     rebound_err  injection_err  speedup\n",
+            "stepper  policy    N    target   dt_s (min-max)              wall_s    steps    \
+             rebound_err  injection_err  speedup\n",
         );
         for r in &rows {
             s += &format!(
-                "{:9} {:4} {:.2e}  {:.3e} {:9} {:.2e}     {:.2e}       {:.1}{}\n",
+                "{:8} {:8} {:4} {:8} {:.2e} ({:.1e}-{:.1e})  {:.3e} {:8} {:.2e}     {:.2e}       \
+                 {:<7.1}{}{}{}\n",
                 r.stepper,
+                r.policy,
                 r.n,
+                r.accuracy.map_or("-".into(), |a| format!("{a:.1e}")),
                 r.dt,
+                r.dt_min,
+                r.dt_max,
                 r.wall_seconds,
                 r.steps,
                 r.rebound_error,
                 r.injection_error,
                 r.speedup,
-                if r.automatic { "  (automatic dt)" } else { "" }
+                match (r.worst_rebound_error, r.worst_injection_error) {
+                    (Some(reb), Some(inj)) => format!(" worst {reb:.2e} {inj:.2e}"),
+                    _ => String::new(),
+                },
+                if r.frontier { " frontier" } else { "" },
+                if r.default { " (default)" } else { "" }
             );
         }
         for r in &refused {

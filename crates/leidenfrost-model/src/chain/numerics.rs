@@ -95,18 +95,24 @@ pub const ACCURACY_RANGE: [f64; 2] = [1e-6, 0.1];
 /// 1e-2 (README, "Speed and accuracy").
 pub const ADAPTIVE_TOLERANCE_PER_ACCURACY: f64 = 0.6;
 
-/// Fixed step, in bond transit times delta/c, that meets an accuracy target of
-/// `FIXED_REFERENCE_ACCURACY` over the Fig. 4d heights (measured, N = 201); other targets
-/// scale it by (target / reference)^`FIXED_ACCURACY_EXPONENT`, the measured slope of the
-/// largest rebound error against the step.
-pub const FIXED_STEP_PER_TRANSIT: f64 = 0.047;
+/// Fixed step, in bond transit times delta/c, chosen for the accuracy target
+/// `FIXED_REFERENCE_ACCURACY`: 0.9 times the 1e-6 s (0.0527 transits at N = 201) whose
+/// largest rebound error over the Fig. 4d heights was measured to be that target; the 10 %
+/// margin on the step because that error is not smooth in the step (late near-misses of the
+/// ringing bottom switch touches on and off).
+pub const FIXED_STEP_PER_TRANSIT: f64 = 0.9 * 0.0527;
 
-/// The accuracy target [-] that a fixed step of `FIXED_STEP_PER_TRANSIT` transit times meets.
-pub const FIXED_REFERENCE_ACCURACY: f64 = 2.5e-3;
+/// The largest rebound error [-] over the Fig. 4d heights of a fixed step of
+/// `FIXED_STEP_PER_TRANSIT` transit times.
+pub const FIXED_REFERENCE_ACCURACY: f64 = 2.84e-3;
 
-/// Exponent of the fixed step's dependence on the accuracy target (the largest rebound error
-/// over Fig. 4d's heights grows as the step to the power 1 / this).
-pub const FIXED_ACCURACY_EXPONENT: f64 = 0.75;
+/// Exponents of the fixed step's dependence on the accuracy target, below and above the
+/// reference: the step is FIXED_STEP_PER_TRANSIT (target / reference)^exponent. Measured
+/// largest rebound errors over the Fig. 4d heights for fixed implicit steps of 0.5, 0.7, 1,
+/// 1.5, 2 and 3 us: 1.12e-3, 1.85e-3, 2.84e-3, 4.21e-3, 9.31e-3, 1.94e-2; the exponents are
+/// the smallest (below) and largest (above) that keep every measured step's error within the
+/// target it would be chosen for.
+pub const FIXED_ACCURACY_EXPONENTS: [f64; 2] = [0.83, 0.57];
 
 /// How the chain is stepped.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -173,7 +179,12 @@ impl Numerics {
 
     /// The fixed policy's step for the accuracy target, in bond transit times [-].
     pub fn fixed_step_in_transits(&self) -> f64 {
-        FIXED_STEP_PER_TRANSIT
-            * (self.accuracy / FIXED_REFERENCE_ACCURACY).powf(FIXED_ACCURACY_EXPONENT)
+        let ratio = self.accuracy / FIXED_REFERENCE_ACCURACY;
+        let exponent = if ratio < 1.0 {
+            FIXED_ACCURACY_EXPONENTS[0]
+        } else {
+            FIXED_ACCURACY_EXPONENTS[1]
+        };
+        FIXED_STEP_PER_TRANSIT * ratio.powf(exponent)
     }
 }

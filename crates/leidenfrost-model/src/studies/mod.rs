@@ -3,11 +3,9 @@
 
 mod presets;
 
-pub use presets::{AlphaPlan, ConvergePlan, KappaPlan, SweepPlan, TradeoffPlan};
+pub use presets::{AlphaPlan, ConvergePlan, KappaPlan, SweepPlan, TradeoffPlan, TradeoffSetting};
 
-use crate::chain::{
-    ChainParams, ImpactConfig, ImpactResult, Numerics, StepPolicy, Stepper, run_impact,
-};
+use crate::chain::{ChainParams, ImpactConfig, ImpactResult, Numerics, Stepper, run_impact};
 use crate::error::{Error, Result};
 use crate::grid::log_space;
 use crate::material::impact_speed;
@@ -317,16 +315,26 @@ pub fn converge(
 pub struct TradeoffRow {
     /// Stepper name.
     pub stepper: &'static str,
+    /// Step policy name (`fixed` for a given step).
+    pub policy: &'static str,
     /// Number of masses N.
     pub n: usize,
-    /// Time step [s].
+    /// Time step [s]: the fixed one, or the adaptive policy's mean.
     pub dt: f64,
-    /// Whether the step was chosen automatically (the default settings).
-    pub automatic: bool,
-    /// Wall time of the hot impact [s].
+    /// Shortest and longest step of the hot impact [s].
+    pub dt_min: f64,
+    /// Longest step of the hot impact [s].
+    pub dt_max: f64,
+    /// The accuracy target the steps were chosen for [-] (`None` for a given step).
+    pub accuracy: Option<f64>,
+    /// Whether these are the default numerics and N.
+    pub default: bool,
+    /// Wall time of the hot impact [s] (median over the plan's repeats for cheap settings).
     pub wall_seconds: f64,
     /// Outer steps of the hot impact.
     pub steps: u64,
+    /// Steps of the hot impact taken back by the adaptive policy.
+    pub rejected_steps: u64,
     /// Hot rebound height [m].
     pub rebound_height: f64,
     /// Relative error of the hot rebound height against the reference [-].
@@ -337,6 +345,18 @@ pub struct TradeoffRow {
     pub injection_error: f64,
     /// Reference wall time over this row's wall time [-].
     pub speedup: f64,
+    /// Largest relative error of the rebound height, hot or cold, over the plan's height and
+    /// its `error_heights` [-] (`None` without error heights).
+    pub worst_rebound_error: Option<f64>,
+    /// Largest relative error of the energy injection over the plan's height and its
+    /// `error_heights` [-] (`None` without error heights).
+    pub worst_injection_error: Option<f64>,
+    /// Drop height of the worst injection error [m].
+    pub worst_at: Option<f64>,
+    /// Whether no other row is both faster and more accurate in the rebound and the
+    /// injection (the speed-accuracy frontier, on the worst errors if measured at several
+    /// heights; the reference is on it by definition).
+    pub frontier: bool,
 }
 
 /// The reference of the trade: explicit stepper, dt = 1e-8 s, N = 201.
@@ -355,30 +375,42 @@ pub struct RefusedSetting {
     pub reason: String,
 }
 
-/// The speed-accuracy trade of one hot impact at the plan's height: each (stepper, N, dt) setting
-/// (dt `None` = automatic) against the reference. Runs one after another so wall times are
-/// comparable. The first row is the reference itself; settings whose step the stepper refuses
-/// as unstable are listed apart.
+/// The speed-accuracy trade of one hot impact at the plan's height: each setting against the
+/// reference (explicit stepper, dt = 1e-8 s, N = 201), rebound height of the hot impact and
+/// energy injection (hot minus cold). Runs one after another so wall times are comparable;
+/// the wall time of a setting is the median over `plan.repeats` runs of its hot impact when
+/// one run takes under 0.1 s. The first row is the reference itself; settings whose step the
+/// stepper refuses as unstable are listed apart. Each row says whether it is on the
+/// speed-accuracy frontier.
 pub fn tradeoff(
     params: &ChainParams,
     plan: &TradeoffPlan,
 ) -> Result<(Vec<TradeoffRow>, Vec<RefusedSetting>)> {
-    let (height, settings) = (plan.height, &plan.settings);
+    let height = plan.height;
+    let reference = TradeoffSetting::fixed(Stepper::Explicit, 201, REFERENCE_DT);
     let mut refused = Vec::new();
-    let reference = (Stepper::Explicit, 201usize, Some(REFERENCE_DT));
     let mut rows: Vec<TradeoffRow> = Vec::new();
     let mg = params.sphere.mass * params.gravity;
     let mut reference_row: Option<(f64, f64, f64)> = None; // rebound, injection, wall
-    let pb = crate::progress::start(settings.len() as u64 + 1, "tradeoff: settings");
-    for &(stepper, n, dt) in std::iter::once(&reference).chain(settings.iter()) {
+    let pb = crate::progress::start(plan.settings.len() as u64 + 1, "tradeoff: settings");
+    // The references at the further heights: (hot, cold) rebound heights.
+    let ref_num = reference.numerics;
+    let extra_runs: ImpactRuns = plan
+        .error_heights
+        .iter()
+        .flat_map(|&h| [(*params, h, true), (*params, h, false)])
+        .collect();
+    let extra_ref: Vec<ImpactResult> = run_all("tradeoff: references", &ref_num, &extra_runs)?;
+    for (k, setting) in std::iter::once(&reference)
+        .chain(plan.settings.iter())
+        .enumerate()
+    {
         pb.inc(1);
-        let p = ChainParams { n, ..*params };
-        let num = Numerics {
-            stepper,
-            policy: StepPolicy::Fixed,
-            dt,
-            ..Numerics::default()
+        let p = ChainParams {
+            n: setting.n,
+            ..*params
         };
+        let num = setting.numerics;
         let (hot, cold) = match (
             impact(&p, &num, height, true),
             impact(&p, &num, height, false),
@@ -388,33 +420,104 @@ pub fn tradeoff(
                 if !rows.is_empty() =>
             {
                 refused.push(RefusedSetting {
-                    stepper: stepper.name(),
-                    n,
-                    dt,
+                    stepper: setting.stepper.name(),
+                    n: setting.n,
+                    dt: num.dt,
                     reason: e.to_string(),
                 });
                 continue;
             }
             (Err(e), _) | (_, Err(e)) => return Err(e),
         };
+        let mut walls = vec![hot.wall_seconds];
+        if hot.wall_seconds < 0.1 {
+            for _ in 1..plan.repeats.max(1) {
+                walls.push(impact(&p, &num, height, true)?.wall_seconds);
+            }
+        }
+        walls.sort_by(f64::total_cmp);
+        let wall = walls[walls.len() / 2];
         let injection = mg * (hot.rebound_height - cold.rebound_height);
         let (ref_reb, ref_inj, ref_wall) =
-            *reference_row.get_or_insert((hot.rebound_height, injection, hot.wall_seconds));
+            *reference_row.get_or_insert((hot.rebound_height, injection, wall));
+        let rebound_error = (hot.rebound_height / ref_reb - 1.0).abs();
+        let injection_error = (injection / ref_inj - 1.0).abs();
+        let worst = if plan.error_heights.is_empty() {
+            None
+        } else {
+            let runs: ImpactRuns = plan
+                .error_heights
+                .iter()
+                .flat_map(|&h| [(p, h, true), (p, h, false)])
+                .collect();
+            let got = run_all("tradeoff: heights", &num, &runs)?;
+            let mut worst = (rebound_error, injection_error, height);
+            for (r, q) in got.chunks(2).zip(extra_ref.chunks(2)) {
+                let (h, c) = (&r[0], &r[1]);
+                let reb = (h.rebound_height / q[0].rebound_height - 1.0)
+                    .abs()
+                    .max((c.rebound_height / q[1].rebound_height - 1.0).abs());
+                let inj = ((h.rebound_height - c.rebound_height)
+                    / (q[0].rebound_height - q[1].rebound_height)
+                    - 1.0)
+                    .abs();
+                worst.0 = worst.0.max(reb);
+                if inj > worst.1 {
+                    (worst.1, worst.2) = (inj, h.drop_height);
+                }
+            }
+            Some(worst)
+        };
         rows.push(TradeoffRow {
-            stepper: stepper.name(),
-            n,
+            stepper: setting.stepper.name(),
+            policy: num.effective_policy().name(),
+            n: setting.n,
             dt: hot.dt,
-            automatic: dt.is_none(),
-            wall_seconds: hot.wall_seconds,
+            dt_min: hot.dt_min,
+            dt_max: hot.dt_max,
+            accuracy: num.dt.is_none().then_some(num.accuracy),
+            default: k > 0 && num == Numerics::default() && setting.n == ChainParams::default().n,
+            wall_seconds: wall,
             steps: hot.steps,
+            rejected_steps: hot.rejected_steps,
             rebound_height: hot.rebound_height,
-            rebound_error: (hot.rebound_height / ref_reb - 1.0).abs(),
+            rebound_error,
             energy_injection: injection,
-            injection_error: (injection / ref_inj - 1.0).abs(),
-            speedup: ref_wall / hot.wall_seconds,
+            injection_error,
+            speedup: ref_wall / wall,
+            worst_rebound_error: worst.map(|w| w.0),
+            worst_injection_error: worst.map(|w| w.1),
+            worst_at: worst.map(|w| w.2),
+            frontier: false,
         });
     }
+    mark_frontier(&mut rows);
     Ok((rows, refused))
+}
+
+/// Marks the rows that no other row beats in wall time and both errors at once (the worst
+/// errors where measured).
+fn mark_frontier(rows: &mut [TradeoffRow]) {
+    let errors = |r: &TradeoffRow| {
+        (
+            r.worst_rebound_error.unwrap_or(r.rebound_error),
+            r.worst_injection_error.unwrap_or(r.injection_error),
+        )
+    };
+    let dominated = |r: &TradeoffRow, o: &TradeoffRow| {
+        let ((rr, ri), (or, oi)) = (errors(r), errors(o));
+        o.wall_seconds <= r.wall_seconds
+            && or <= rr
+            && oi <= ri
+            && (o.wall_seconds < r.wall_seconds || or < rr || oi < ri)
+    };
+    let flags: Vec<bool> = rows
+        .iter()
+        .map(|r| !rows.iter().any(|o| dominated(r, o)))
+        .collect();
+    for (r, f) in rows.iter_mut().zip(flags) {
+        r.frontier = f;
+    }
 }
 
 /// Result of [`calibrate_alpha`].

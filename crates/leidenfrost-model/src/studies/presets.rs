@@ -1,7 +1,7 @@
 //! The studies' designs as the paper ran them (or as this project reproduces them): drop
 //! heights, grids and plans. The command line and the examples both start from these.
 
-use crate::chain::Stepper;
+use crate::chain::{DEFAULT_ACCURACY, Numerics, StepPolicy, Stepper};
 use crate::error::{Error, Result, check_count, check_range};
 use crate::grid::{lin_space, log_space};
 
@@ -116,34 +116,105 @@ impl Default for ConvergePlan {
     }
 }
 
-/// The speed-accuracy trade of one hot impact: settings (stepper, N, dt; `None` = automatic)
-/// measured against the explicit dt = 1e-8 s, N = 201 reference.
+/// One setting of the speed-accuracy trade.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TradeoffSetting {
+    /// Stepper.
+    pub stepper: Stepper,
+    /// Number of masses N.
+    pub n: usize,
+    /// The numerics: policy, fixed step (if any) and accuracy target.
+    pub numerics: Numerics,
+}
+
+impl TradeoffSetting {
+    /// A fixed step `dt` [s].
+    pub fn fixed(stepper: Stepper, n: usize, dt: f64) -> Self {
+        TradeoffSetting {
+            stepper,
+            n,
+            numerics: Numerics::fixed(stepper, dt),
+        }
+    }
+
+    /// Steps chosen by `policy` for the accuracy target `accuracy` [-].
+    pub fn chosen(stepper: Stepper, n: usize, policy: StepPolicy, accuracy: f64) -> Self {
+        TradeoffSetting {
+            stepper,
+            n,
+            numerics: Numerics {
+                stepper,
+                policy,
+                dt: None,
+                accuracy,
+            },
+        }
+    }
+}
+
+/// The speed-accuracy trade of one hot impact: settings measured against the explicit
+/// dt = 1e-8 s, N = 201 reference.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TradeoffPlan {
     /// Drop height [m].
     pub height: f64,
     /// The settings, in order.
-    pub settings: Vec<(Stepper, usize, Option<f64>)>,
+    pub settings: Vec<TradeoffSetting>,
+    /// Runs of each cheap setting (under 0.1 s) whose median wall time is reported [-].
+    pub repeats: usize,
+    /// Further drop heights [m] at which each setting's errors are also measured (against an
+    /// explicit dt = 1e-8 s reference at each), the row then reporting the worst.
+    pub error_heights: Vec<f64>,
 }
 
 impl Default for TradeoffPlan {
-    /// The default settings, explicit steps near its limit, implicit steps from 1e-7 to 1e-5 s
-    /// (the last beyond the compressed chain's limit, to show the refusal), and the automatic
-    /// step at N = 51, 101, 401.
+    /// The default numerics first; then, at N = 201, the adaptive policy at accuracy targets
+    /// from 1e-4 to 3e-2, the fixed policy's automatic step at 1e-3, 2.5e-3 and 1e-2, fixed
+    /// implicit steps from 1e-7 to 1e-5 s (the last beyond the compressed chain's limit, to
+    /// show the refusal), explicit steps near its limit and the explicit stepper under the
+    /// adaptive policy; and both policies at the default target for N = 51, 101, 151 and 401.
     fn default() -> Self {
-        let mut settings = vec![(Stepper::Implicit, 201, None)];
-        for dt in [2e-8, 3e-8, 5e-8] {
-            settings.push((Stepper::Explicit, 201, Some(dt)));
+        use StepPolicy::{Adaptive, Fixed};
+        use Stepper::{Explicit, Implicit};
+        let mut settings = vec![TradeoffSetting::chosen(
+            Implicit,
+            201,
+            Adaptive,
+            DEFAULT_ACCURACY,
+        )];
+        for a in [1e-4, 3e-4, 1e-3, 1e-2, 3e-2] {
+            settings.push(TradeoffSetting::chosen(Implicit, 201, Adaptive, a));
+        }
+        for a in [1e-3, DEFAULT_ACCURACY, 1e-2] {
+            settings.push(TradeoffSetting::chosen(Implicit, 201, Fixed, a));
         }
         for dt in [1e-7, 3e-7, 1e-6, 3e-6, 1e-5] {
-            settings.push((Stepper::Implicit, 201, Some(dt)));
+            settings.push(TradeoffSetting::fixed(Implicit, 201, dt));
         }
-        for n in [51, 101, 401] {
-            settings.push((Stepper::Implicit, n, None));
+        for dt in [2e-8, 3e-8, 5e-8] {
+            settings.push(TradeoffSetting::fixed(Explicit, 201, dt));
+        }
+        settings.push(TradeoffSetting::chosen(
+            Explicit,
+            201,
+            Adaptive,
+            DEFAULT_ACCURACY,
+        ));
+        for n in [51, 101, 151, 401] {
+            for policy in [Adaptive, Fixed] {
+                settings.push(TradeoffSetting::chosen(
+                    Implicit,
+                    n,
+                    policy,
+                    DEFAULT_ACCURACY,
+                ));
+            }
         }
         TradeoffPlan {
             height: 0.035,
             settings,
+            repeats: 5,
+            error_heights: Vec::new(),
         }
     }
 }

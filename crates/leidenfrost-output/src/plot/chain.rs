@@ -257,67 +257,111 @@ pub fn supp_fig6(path: &Path, points: &[ConvergePoint]) -> Result<()> {
     })
 }
 
-/// The steppers' speed-accuracy trade: relative error of the rebound height against wall time,
-/// one series per stepper, each point labelled with its time step, the automatic (default)
-/// settings highlighted, and 1 % marked.
+/// The speed-accuracy trade: relative error of the rebound height (left) and of the energy
+/// injection (right) against wall time (the worst errors over the rows' heights where they
+/// were measured at several), one series per stepper and step policy, each point
+/// labelled with its step (a given one) or its accuracy target (`a`) and N where it is not
+/// 201, the default ringed, the bar (1 % rebound, 2 % injection) marked, and the frontier
+/// drawn: the staircase of the settings no faster setting beats in that panel's error.
 pub fn tradeoff(path: &Path, rows: &[TradeoffRow]) -> Result<()> {
-    let at = |r: &TradeoffRow| (r.wall_seconds, r.rebound_error.max(ERROR_FLOOR));
-    let mut steppers: Vec<&str> = Vec::new();
+    type Error = fn(&TradeoffRow) -> f64;
+    let panels: [(&str, &str, Error, f64, &str); 2] = [
+        (
+            "Rebound height",
+            "relative error of rebound height [-]",
+            |r| r.worst_rebound_error.unwrap_or(r.rebound_error),
+            0.01,
+            "1 %",
+        ),
+        (
+            "Energy injection",
+            "relative error of energy injection [-]",
+            |r| r.worst_injection_error.unwrap_or(r.injection_error),
+            0.02,
+            "2 %",
+        ),
+    ];
+    let mut series: Vec<(&str, &str)> = Vec::new();
     for r in rows {
-        if !steppers.contains(&r.stepper) {
-            steppers.push(r.stepper);
+        if !series.contains(&(r.stepper, r.policy)) {
+            series.push((r.stepper, r.policy));
         }
     }
-    let several_n = rows.iter().any(|r| r.n != rows[0].n);
-    let shown: Vec<&TradeoffRow> = rows
-        .iter()
-        .filter(|r| is_drawable(at(r), LOG, LOG))
-        .collect();
-    render(path, ONE_PANEL, |root| {
-        let x = log_range(shown.iter().map(|r| r.wall_seconds));
-        let y = log_range(shown.iter().map(|r| at(r).1).chain([0.01]));
-        let caption = "Speed-accuracy trade of the steppers";
-        let mut c = chart(root, caption, log_axis(x), log_axis(y), MAIN)?;
-        axes(
-            &mut c,
-            "wall time of one hot impact [s]",
-            "relative error of rebound height [-]",
-            MAIN,
-        )?;
-        mark(&mut c, Mark::Y(0.01), "1 %", BLACK, true, MAIN)?;
-        for (i, name) in steppers.iter().enumerate() {
-            let color = match *name {
-                "explicit" => BLUE,
-                "implicit" => RED,
-                _ => {
-                    let (r, g, b) = Palette99::pick(i + 2).rgb();
-                    RGBColor(r, g, b)
-                }
-            };
-            let mine: Vec<&&TradeoffRow> = shown.iter().filter(|r| r.stepper == *name).collect();
-            let style = Style::points(color, true);
-            let pts: Vec<(f64, f64)> = mine.iter().map(|r| at(r)).collect();
-            c.draw_series(style.elements(&pts))?
-                .label(*name)
-                .legend(style.legend());
-            let font = (FONT, MAIN.label).into_font().color(&color);
-            for r in mine {
-                let mut text = sci(r.dt);
-                if several_n {
-                    text += &format!(", N = {}", r.n);
-                }
-                c.plotting_area()
-                    .draw(&(EmptyElement::at(at(r)) + Text::new(text, (15, 2), font.clone())))?;
-                if r.automatic {
-                    c.plotting_area().draw(
-                        &(EmptyElement::at(at(r))
-                            + Circle::new((0, 0), 11, color.stroke_width(2))
-                            + Text::new("default", (13, -24), font.clone())),
-                    )?;
+    let color_of = |stepper: &str, policy: &str| match (stepper, policy) {
+        ("implicit", "adaptive") => RED,
+        ("implicit", _) => RGBColor(230, 140, 0),
+        ("explicit", "adaptive") => RGBColor(0, 150, 230),
+        _ => BLUE,
+    };
+    let label_of = |r: &TradeoffRow| {
+        let mut text = match r.accuracy {
+            Some(a) => format!("a {}", sci(a)),
+            None => sci(r.dt),
+        };
+        if r.n != 201 {
+            text += &format!(", N {}", r.n);
+        }
+        text
+    };
+    render(path, TWO_PANELS, |root| {
+        let (left, right) = root.split_horizontally(TWO_PANELS.0 / 2);
+        for (area, (caption, y_desc, error, bar, bar_label)) in [left, right].iter().zip(panels) {
+            let at = |r: &TradeoffRow| (r.wall_seconds, error(r).max(ERROR_FLOOR));
+            let shown: Vec<&TradeoffRow> = rows
+                .iter()
+                .filter(|r| is_drawable(at(r), LOG, LOG))
+                .collect();
+            let x = log_range(shown.iter().map(|r| r.wall_seconds));
+            let y = log_range(shown.iter().map(|r| at(r).1).chain([bar]));
+            let mut c = chart(area, caption, log_axis(x), log_axis(y), MAIN)?;
+            axes(&mut c, "wall time of one hot impact [s]", y_desc, MAIN)?;
+            mark(&mut c, Mark::Y(bar), bar_label, BLACK, true, MAIN)?;
+            // The frontier: by wall time, each setting more accurate than every faster one.
+            let mut by_wall: Vec<(f64, f64)> = shown.iter().map(|r| at(r)).collect();
+            by_wall.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut front: Vec<(f64, f64)> = Vec::new();
+            for p in by_wall {
+                if front.last().is_none_or(|q| p.1 < q.1) {
+                    if let Some(&q) = front.last() {
+                        front.push((p.0, q.1));
+                    }
+                    front.push(p);
                 }
             }
+            let grey = RGBColor(150, 150, 150);
+            c.draw_series([PathElement::new(front, grey.stroke_width(3))])?
+                .label("frontier")
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 2 * GLYPH_CENTER, y)], grey.stroke_width(3))
+                });
+            for (stepper, policy) in &series {
+                let color = color_of(stepper, policy);
+                let mine: Vec<&&TradeoffRow> = shown
+                    .iter()
+                    .filter(|r| r.stepper == *stepper && r.policy == *policy)
+                    .collect();
+                let style = Style::points(color, *policy == "adaptive");
+                let pts: Vec<(f64, f64)> = mine.iter().map(|r| at(r)).collect();
+                c.draw_series(style.elements(&pts))?
+                    .label(format!("{stepper}, {policy}"))
+                    .legend(style.legend());
+                let font = (FONT, MAIN.label * 4 / 5).into_font().color(&color);
+                for r in mine {
+                    c.plotting_area().draw(
+                        &(EmptyElement::at(at(r)) + Text::new(label_of(r), (9, -4), font.clone())),
+                    )?;
+                    if r.default {
+                        c.plotting_area().draw(
+                            &(EmptyElement::at(at(r))
+                                + Circle::new((0, 0), 11, color.stroke_width(2))
+                                + Text::new("default", (-30, 14), font.clone())),
+                        )?;
+                    }
+                }
+            }
+            legend(&mut c, SeriesLabelPosition::MiddleRight, MAIN)?;
         }
-        legend(&mut c, SeriesLabelPosition::LowerLeft, MAIN)
+        Ok(())
     })
 }
 
@@ -494,24 +538,33 @@ mod tests {
 
     #[test]
     fn tradeoff_writes_png() {
-        let row = |stepper, dt: f64, automatic, wall, err| TradeoffRow {
+        let row = |stepper, policy, dt: f64, accuracy, wall, err| TradeoffRow {
             stepper,
+            policy,
             n: 51,
             dt,
-            automatic,
+            dt_min: dt,
+            dt_max: dt,
+            accuracy,
+            default: accuracy.is_some(),
             wall_seconds: wall,
             steps: 1000,
+            rejected_steps: 0,
             rebound_height: 0.01,
             rebound_error: err,
             energy_injection: 1e-6,
-            injection_error: err,
+            injection_error: 5.0 * err,
             speedup: 1.0,
+            worst_rebound_error: None,
+            worst_injection_error: None,
+            worst_at: None,
+            frontier: true,
         };
         let rows = [
-            row("explicit", 1e-8, false, 10.0, 0.0),
-            row("explicit", 1e-7, false, 1.0, 3e-4),
-            row("implicit", 1e-6, false, 0.2, 2e-3),
-            row("implicit", 3.2e-6, true, 0.08, 2e-2),
+            row("explicit", "fixed", 1e-8, None, 10.0, 0.0),
+            row("explicit", "fixed", 1e-7, None, 1.0, 3e-4),
+            row("implicit", "fixed", 1e-6, None, 0.2, 2e-3),
+            row("implicit", "adaptive", 3.2e-6, Some(2.5e-3), 0.08, 2e-3),
         ];
         let path = temp_png("tradeoff");
         tradeoff(&path, &rows).unwrap();

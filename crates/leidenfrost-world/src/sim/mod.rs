@@ -105,6 +105,9 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Simulated time over wall time [-].
     pub realtime_factor: f64,
+    /// Wall-clock time spent in live chain impacts [s]: starting them, advancing them (stage 4,
+    /// all threads together counted once) and finishing them.
+    pub chain_wall_seconds: f64,
 }
 
 /// What a run asks for besides the scene.
@@ -250,6 +253,8 @@ pub struct World {
     hspeed_count: usize,
     progress: progress::Bar,
     wall: Instant,
+    /// Wall-clock time spent in live chains so far [s].
+    chain_wall: f64,
 }
 
 /// Runs `scene` to its end (or until interrupted), reporting to `observer`.
@@ -388,6 +393,7 @@ impl World {
             hspeed_count: 0,
             progress: progress::start(total_steps, "run: world steps"),
             wall,
+            chain_wall: 0.0,
         };
         world.read_state();
         world.remember_gaps();
@@ -563,7 +569,9 @@ impl World {
                     let mut cfg =
                         ImpactConfig::from_speed(b.params, self.numerics, speed, self.plate.hot);
                     cfg.trace_interval = b.traced.then_some(TRACE_INTERVAL);
+                    let started = Instant::now();
                     let run = ImpactRun::start(&cfg).map_err(|e| e.with_step_field("model.dt"))?;
+                    self.chain_wall += started.elapsed().as_secs_f64();
                     Normal::Chain(Box::new(run))
                 }
                 Level::Map => {
@@ -598,6 +606,13 @@ impl World {
     /// Stage 4: live chains advance to the end of the step, in parallel; each is independent,
     /// so the result does not depend on the number of threads.
     fn advance_chains(&mut self) -> Result<()> {
+        let started = Instant::now();
+        let result = self.advance_chains_inner();
+        self.chain_wall += started.elapsed().as_secs_f64();
+        result
+    }
+
+    fn advance_chains_inner(&mut self) -> Result<()> {
         let t = self.t;
         let advance = |b: &mut Body| b.contact.as_mut().and_then(|c| c.advance_to(t).err());
         let live = self
@@ -690,7 +705,12 @@ impl World {
                 vt_out = add(vt_out, add(scale(e1, sigma * k1), scale(e2, sigma * k2)));
             }
             let (v_in, start) = (contact.v_in, contact.start);
+            let started = Instant::now();
+            let live = contact.is_live();
             let done = contact.finish(b.mass)?;
+            if live {
+                self.chain_wall += started.elapsed().as_secs_f64();
+            }
             let row = ImpactRow {
                 t: start,
                 id: i,
@@ -886,6 +906,7 @@ impl World {
             steps: self.steps,
             wall_seconds,
             realtime_factor: self.t / wall_seconds.max(1e-12),
+            chain_wall_seconds: self.chain_wall,
         })
     }
 }
