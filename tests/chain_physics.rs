@@ -461,3 +461,41 @@ fn explicit_adaptive_steps_stay_within_the_stability_limit() {
     );
     assert!(r.rebound_height.is_finite() && r.rebound_height > 0.0);
 }
+
+#[test]
+fn the_level_of_detail_in_n_is_the_smallest_measured_within_the_target() {
+    let params = ChainParams::default();
+    let heights = sweep_heights(&[0, 20, 39]);
+    for accuracy in [0.05, DEFAULT_ACCURACY] {
+        let num = Numerics {
+            accuracy,
+            ..Numerics::default()
+        };
+        let choice = leidenfrost::studies::smallest_n(&params, &num, &heights).unwrap();
+        assert_eq!(choice.reference_n, 201);
+        // Every candidate below the chosen one misses the target, the chosen one meets it.
+        for c in &choice.candidates {
+            if c.n < choice.n {
+                assert!(c.worst_rebound_error > accuracy, "N = {}: {c:?}", c.n);
+            }
+            if c.n == choice.n {
+                assert!(c.worst_rebound_error <= accuracy, "N = {}: {c:?}", c.n);
+            }
+        }
+        // And the chosen N does what was measured: its rebound is within the target of N = 201.
+        for &h in &heights {
+            let rebound = |n| {
+                let mut cfg = ImpactConfig::new(h, true);
+                cfg.params.n = n;
+                cfg.numerics = num;
+                run_impact(&cfg).unwrap().result.rebound_height
+            };
+            let e = (rebound(choice.n) / rebound(201) - 1.0).abs();
+            assert!(
+                e <= accuracy,
+                "accuracy {accuracy}: N = {} at {h}: {e}",
+                choice.n
+            );
+        }
+    }
+}

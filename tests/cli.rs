@@ -156,6 +156,10 @@ fn flags_a_command_would_ignore_are_refused() {
         assert_eq!(v["policy"], policy);
         assert!(v["rebound_height"].as_f64().unwrap() > 0.0);
     }
+    // The level of detail in N: measured first, reported, and used.
+    let v = json(&["impact", "--n-auto", "--accuracy", "0.05", "--json"]);
+    let chosen = v["n_choice"]["n"].as_u64().unwrap();
+    assert!(chosen < 201 && v["n"].as_u64() == Some(chosen), "{v}");
     // The accuracy target is a relative error now: the old steps-per-transit values are out
     // of its range and refused with it.
     let out = run(&["impact", "--accuracy", "10", "--json"]);

@@ -34,6 +34,10 @@ pub struct ImpactArgs {
     model: ModelArgs,
     #[command(flatten)]
     numerics: NumericsArgs,
+    /// Level of detail: run with the smallest N whose rebound heights over Fig. 4d's range
+    /// (8 heights, hot and cold) stay within --accuracy of those of --n, measured first.
+    #[arg(long)]
+    n_auto: bool,
     /// Write a trace (t, gap, pressure, area, centre height and velocity, plate force) as CSV.
     #[arg(long)]
     trace: Option<PathBuf>,
@@ -46,6 +50,29 @@ pub struct ImpactArgs {
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
+}
+
+/// With `auto`, the parameters at the smallest N that meets the accuracy target (measured over
+/// 8 heights of Fig. 4d's range), and the measurement; else as given.
+fn level_of_detail(
+    params: leidenfrost::chain::ChainParams,
+    num: &leidenfrost::chain::Numerics,
+    auto: bool,
+) -> Result<(leidenfrost::chain::ChainParams, Option<studies::NChoice>)> {
+    if !auto {
+        return Ok((params, None));
+    }
+    let heights = SweepPlan {
+        points: 8,
+        ..SweepPlan::default()
+    }
+    .heights()?;
+    let choice = studies::smallest_n(&params, num, &heights).map_err(flag_named)?;
+    let chosen = leidenfrost::chain::ChainParams {
+        n: choice.n,
+        ..params
+    };
+    Ok((chosen, Some(choice)))
 }
 
 /// Why a shard writes nothing but its part.
@@ -71,6 +98,7 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
     check_range("--height", a.height, 0.0, 100.0)?;
     let params = a.model.params().map_err(flag_named)?;
     let num = a.numerics.numerics(m)?;
+    let (params, n_choice) = level_of_detail(params, &num, a.n_auto)?;
     let mut cfg = ImpactConfig::from_height(params, num, a.height, !a.cold);
     if wants_trace {
         check_range("--trace-interval", a.trace_interval, 1e-9, 1.0)?;
@@ -98,12 +126,14 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
     }
     out.commit()?;
     let r = &imp.result;
-    print(
-        a.json,
-        serde_json::to_value(r).expect("result serialises"),
-        || {
-            format!(
-                "{} impact from H = {:.4} m (N = {}, {} stepper, dt = {:.3e} s, {} steps, {:.3} s wall)\n\
+    let mut value = serde_json::to_value(r).expect("result serialises");
+    if let (Some(choice), serde_json::Value::Object(o)) = (&n_choice, &mut value) {
+        o.insert("n_choice".into(), json!(choice));
+    }
+    print(a.json, value, || {
+        n_choice.as_ref().map_or(String::new(), describe_n_choice)
+            + &format!(
+                "{} impact from H = {:.4} m (N = {}, {} stepper, {} steps of mean {:.3e} s: {}, {:.3} s wall)\n\
              rebound height  {:.5} m   energy change {:+.3e} J\n\
              contact time    {:.3e} s  impulse {:.4e} N s  mean force {:.4} N  peak force {:.4} N\n\
              max gap         {:.1} um  gap cycles {}  gap frequency {}",
@@ -111,6 +141,7 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
                 r.drop_height,
                 r.n,
                 r.stepper.name(),
+                r.policy.name(),
                 r.dt,
                 r.steps,
                 r.wall_seconds,
@@ -126,9 +157,23 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
                     .map(|f| format!("{:.0} Hz", f))
                     .unwrap_or_else(|| "none (no gap opened)".into()),
             )
-        },
-    );
+    });
     Ok(())
+}
+
+/// The level-of-detail measurement in words.
+fn describe_n_choice(c: &studies::NChoice) -> String {
+    let mut s = format!(
+        "level of detail: N = {} (rebound within {:.1e} of N = {} over {} heights):",
+        c.n,
+        c.accuracy,
+        c.reference_n,
+        c.heights.len()
+    );
+    for k in &c.candidates {
+        s += &format!(" N {} {:.2e};", k.n, k.worst_rebound_error);
+    }
+    s + "\n"
 }
 
 #[derive(Args)]
@@ -146,6 +191,10 @@ pub struct SweepArgs {
     model: ModelArgs,
     #[command(flatten)]
     numerics: NumericsArgs,
+    /// Level of detail: run with the smallest N whose rebound heights over Fig. 4d's range
+    /// (8 heights, hot and cold) stay within --accuracy of those of --n, measured first.
+    #[arg(long)]
+    n_auto: bool,
     /// Write the curves as CSV.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -179,6 +228,7 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
     }
     let params = a.model.params().map_err(flag_named)?;
     let num = a.numerics.numerics(m)?;
+    let (params, n_choice) = level_of_detail(params, &num, a.n_auto)?;
     let plan = SweepPlan {
         from: a.from,
         to: a.to,
@@ -214,10 +264,16 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
         })?;
     }
     out.commit()?;
-    let value = json!({ "points": points, "equilibrium_height": eq, "crossings": crossings });
+    let value = json!({
+        "points": points,
+        "equilibrium_height": eq,
+        "crossings": crossings,
+        "n": params.n,
+        "n_choice": n_choice,
+    });
     print(a.json, value, || {
-        let mut s =
-            String::from("drop_height_m  rebound_cold_m  rebound_hot_m  loss_uJ  injection_uJ\n");
+        let mut s = n_choice.as_ref().map_or(String::new(), describe_n_choice);
+        s += "drop_height_m  rebound_cold_m  rebound_hot_m  loss_uJ  injection_uJ\n";
         for p in &points {
             s += &format!(
                 "{:.5}  {:.5}  {:.5}  {:8.2}  {:8.2}\n",

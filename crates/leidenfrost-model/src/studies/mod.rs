@@ -520,6 +520,108 @@ fn mark_frontier(rows: &mut [TradeoffRow]) {
     }
 }
 
+/// N tried, from the coarsest, by [`smallest_n`] (those below the chain's own N).
+pub const N_CANDIDATES: [usize; 7] = [11, 21, 51, 101, 151, 175, 191];
+
+/// One N measured by [`smallest_n`].
+#[derive(Debug, Clone, Serialize)]
+pub struct NCandidate {
+    /// Number of masses N.
+    pub n: usize,
+    /// Largest relative difference of its rebound height, hot or cold, from the chain's own N
+    /// over the heights [-].
+    pub worst_rebound_error: f64,
+    /// Drop height of that difference [m].
+    pub at: f64,
+    /// Outer steps of all its impacts together [-].
+    pub steps: u64,
+}
+
+/// The level of detail [`smallest_n`] chose.
+#[derive(Debug, Clone, Serialize)]
+pub struct NChoice {
+    /// The N chosen: the smallest candidate within the accuracy target, or the chain's own.
+    pub n: usize,
+    /// The chain's own N, the reference.
+    pub reference_n: usize,
+    /// The accuracy target [-].
+    pub accuracy: f64,
+    /// Drop heights measured at [m].
+    pub heights: Vec<f64>,
+    /// Every candidate below the reference, coarsest first.
+    pub candidates: Vec<NCandidate>,
+    /// Outer steps of the reference's impacts together [-].
+    pub reference_steps: u64,
+}
+
+/// The level of detail in N for an accuracy target: the smallest N of [`N_CANDIDATES`] whose
+/// rebound heights, hot and cold, at every one of `heights` differ from those of the chain's
+/// own N (both with the numerics `num`) by at most `num.accuracy`, relatively; the chain's own
+/// N if none does. Measured, not assumed: every candidate below the chain's N is run at every
+/// height, in parallel. The chain model's N is a model parameter as much as a discretisation
+/// (the paper's results start becoming independent of it beyond N ~ 50, Supp. Fig. 6, but the
+/// rebound heights still move by a few per cent between N = 101 and 201), so the difference is
+/// taken from the chain as given, not from a converged limit.
+pub fn smallest_n(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Result<NChoice> {
+    params.validate_for_impact()?;
+    num.validate()?;
+    if heights.is_empty() {
+        return Err(Error::invalid("heights", "[]", "at least one drop height"));
+    }
+    let below: Vec<usize> = N_CANDIDATES
+        .iter()
+        .copied()
+        .filter(|&n| n < params.n)
+        .collect();
+    let mut runs: ImpactRuns = Vec::new();
+    for n in std::iter::once(params.n).chain(below.iter().copied()) {
+        let p = ChainParams { n, ..*params };
+        for &h in heights {
+            runs.push((p, h, true));
+            runs.push((p, h, false));
+        }
+    }
+    let results = run_all("level of detail: impacts", num, &runs)?;
+    let per_n = 2 * heights.len();
+    let (reference, rest) = results.split_at(per_n);
+    let steps = |rs: &[ImpactResult]| rs.iter().map(|r| r.steps).sum::<u64>();
+    let candidates: Vec<NCandidate> = below
+        .iter()
+        .zip(rest.chunks(per_n))
+        .map(|(&n, rs)| {
+            let (mut worst, mut at) = (0.0f64, heights[0]);
+            for (r, q) in rs.iter().zip(reference) {
+                let e = if q.rebound_height > 0.0 {
+                    (r.rebound_height / q.rebound_height - 1.0).abs()
+                } else {
+                    f64::INFINITY
+                };
+                if e > worst {
+                    (worst, at) = (e, r.drop_height);
+                }
+            }
+            NCandidate {
+                n,
+                worst_rebound_error: worst,
+                at,
+                steps: steps(rs),
+            }
+        })
+        .collect();
+    let n = candidates
+        .iter()
+        .find(|c| c.worst_rebound_error <= num.accuracy)
+        .map_or(params.n, |c| c.n);
+    Ok(NChoice {
+        n,
+        reference_n: params.n,
+        accuracy: num.accuracy,
+        heights: heights.to_vec(),
+        candidates,
+        reference_steps: steps(reference),
+    })
+}
+
 /// Result of [`calibrate_alpha`].
 #[derive(Debug, Clone, Serialize)]
 pub struct AlphaCalibration {
