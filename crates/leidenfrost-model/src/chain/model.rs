@@ -342,10 +342,21 @@ impl Chain {
     /// Energy in motion relative to the centre of mass plus elastic energy [J]: the internal
     /// vibration, conserved in flight.
     pub fn internal_energy(&self) -> f64 {
-        let v = self.velocities();
-        let vc = v.iter().sum::<f64>() / v.len() as f64;
-        let kinetic: f64 = v.iter().map(|v| 0.5 * self.m * (v - vc) * (v - vc)).sum();
-        kinetic + self.elastic_energy()
+        // sum m (v - vc)^2 / 2 = (sum m v^2 - M vc^2) / 2, in one pass without a copy.
+        let b = self.buf();
+        let n = b.w.len();
+        let (c, g) = (
+            self.s.pending / self.m,
+            self.s.pending * self.params.gravity,
+        );
+        let (mut sum, mut sum_sq) = (b.w[0], b.w[0] * b.w[0]);
+        for (w, t) in b.w[1..].iter().zip(b.tp[1..=n].windows(2)) {
+            let v = w + c * (t[1] - t[0]) - g;
+            sum += v;
+            sum_sq += v * v;
+        }
+        let kinetic = 0.5 * self.m * (sum_sq - sum * sum / n as f64);
+        kinetic.max(0.0) + self.elastic_energy()
     }
 
     /// Total mechanical energy [J]: kinetic, gravitational (height above y = 0), elastic and
