@@ -49,9 +49,7 @@ pub fn run(scene: &Scene, fidelity: Fidelity, duration: f64) -> f64 {
 pub fn chain_impact(scene: &Scene) -> f64 {
     let params = scene.model.chain_params(&scene.sphere, scene.gravity);
     let num = scene.model.numerics();
-    let dt = num
-        .dt
-        .unwrap_or_else(|| auto_dt(&params, num.stepper, 1.0, num.accuracy));
+    let dt = num.dt.unwrap_or_else(|| auto_dt(&params, &num, 1.0));
     let duration = 2.0 * scene.sphere.hertz_contact_time(1.0) + 1e-3;
     let per_step = match num.stepper {
         Stepper::Implicit => 10e-9,
