@@ -359,7 +359,7 @@ pub fn tradeoff(path: &Path, rows: &[TradeoffRow]) -> Result<()> {
                     }
                 }
             }
-            legend(&mut c, SeriesLabelPosition::MiddleRight, MAIN)?;
+            legend(&mut c, SeriesLabelPosition::LowerLeft, MAIN)?;
         }
         Ok(())
     })
