@@ -9,7 +9,7 @@
 //!   nothing that depends on the machine) and, written last, `member.json` (the manifest row:
 //!   member, parameters, seed, scene hash, crate version, status, wall time).
 //! - `members/.NNNNN.<pid>-<n>.partial`: a member being run, renamed to `NNNNN` when complete;
-//!   one left by a killed run is removed when the member is run again.
+//!   one left by a killed run is removed when the member is run again (`Outputs::check_new_dir`).
 
 use super::print;
 use leidenfrost::analysis::tracks::StatsOptions;
@@ -141,14 +141,19 @@ fn plan_json(plan: &Plan) -> Value {
         "version": VERSION,
         "axes": plan.axes,
         "points": plan.points,
-        "members": plan.members.iter().map(|m| json!({
-            "member": m.id,
-            "point": m.point,
-            "replicate": m.replicate,
-            "params": params_json(m),
-            "seed": m.seed,
-            "scene_sha256": m.scene_sha256,
-        })).collect::<Vec<_>>(),
+        "members": plan.members.iter().map(member_json).collect::<Vec<_>>(),
+    })
+}
+
+/// A member as `plan.json` and its manifest (`member.json`) describe it.
+fn member_json(m: &Member) -> Value {
+    json!({
+        "member": m.id,
+        "point": m.point,
+        "replicate": m.replicate,
+        "params": params_json(m),
+        "seed": m.seed,
+        "scene_sha256": m.scene_sha256,
     })
 }
 
@@ -237,9 +242,10 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
             skipped.push(m.id);
             continue;
         }
-        remove_stale_partials(&members, m.id)?;
         let target = members.join(ensemble::member_dir_name(m.id));
         let mut out = Outputs::new();
+        // Also removes what a killed run of this member left (its process is gone).
+        out.check_new_dir("member directory", &target)?;
         let tmp = out.reserve(&target);
         std::fs::create_dir(&tmp).map_err(|e| Error::io(&tmp, e))?;
         let t0 = Instant::now();
@@ -256,17 +262,10 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
             );
             break;
         }
-        let manifest = json!({
-            "member": m.id,
-            "point": m.point,
-            "replicate": m.replicate,
-            "params": params_json(m),
-            "seed": m.seed,
-            "scene_sha256": m.scene_sha256,
-            "version": VERSION,
-            "status": "complete",
-            "wall_seconds": t0.elapsed().as_secs_f64(),
-        });
+        let mut manifest = member_json(m);
+        manifest["version"] = json!(VERSION);
+        manifest["status"] = json!("complete");
+        manifest["wall_seconds"] = json!(t0.elapsed().as_secs_f64());
         write_json(&tmp.join("member.json"), &manifest)?;
         out.commit()?;
         ran.push(m.id);
@@ -296,20 +295,6 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
             )
         },
     );
-    Ok(())
-}
-
-/// Removes what a killed run of member `id` left (`.NNNNN.<pid>-<n>.partial`).
-fn remove_stale_partials(members: &Path, id: usize) -> Result<()> {
-    let prefix = format!(".{}.", ensemble::member_dir_name(id));
-    let entries = std::fs::read_dir(members).map_err(|e| Error::io(members, e))?;
-    for e in entries.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        if name.starts_with(&prefix) && name.ends_with(".partial") {
-            let p = e.path();
-            std::fs::remove_dir_all(&p).map_err(|e| Error::io(&p, e))?;
-        }
-    }
     Ok(())
 }
 

@@ -183,7 +183,8 @@ impl Outputs {
         Ok(())
     }
 
-    /// Checks a directory output (`what` names it): its parent exists and it does not.
+    /// Checks a directory output (`what` names it): its parent exists and it does not. What
+    /// killed processes left beside it is removed, as for files.
     pub fn check_new_dir(&mut self, what: &str, target: &Path) -> Result<()> {
         let refuse = |why: &str| Error::invalid(what, target.display(), why);
         if target.exists() {
@@ -199,6 +200,7 @@ impl Outputs {
         if self.inputs.contains(&full) || self.checked.iter().any(|(p, _)| *p == full) {
             return Err(refuse("a path no other input or output uses"));
         }
+        remove_stale_temporaries(&full);
         self.checked.push((full, what.to_string()));
         Ok(())
     }

@@ -187,6 +187,13 @@ impl SphereSpec {
         let [x, y, z] = self.position;
         [x, y, z + radius + plate.surface_height(x, y)]
     }
+
+    /// The fastest this start can reach the plate in gravity `g` [m/s]: sqrt(|v|^2 + 2 g z),
+    /// from the energy (the normal impact speed is at most this).
+    pub fn reach(&self, g: f64) -> f64 {
+        (self.velocity.iter().map(|v| v * v).sum::<f64>() + 2.0 * g * self.position[2].max(0.0))
+            .sqrt()
+    }
 }
 
 /// Spheres spawned at random (`[spawn]`), placed without overlap from the scene's seed.
@@ -718,9 +725,7 @@ impl Scene {
             }
             // The chain takes impacts up to MAX_IMPACT_SPEED: refuse a start that reaches the
             // plate faster (energy: |v|^2 + 2 g z), here and not at the first impact.
-            let reach = (s.velocity.iter().map(|v| v * v).sum::<f64>()
-                + 2.0 * self.gravity * s.position[2].max(0.0))
-            .sqrt();
+            let reach = s.reach(self.gravity);
             if reach > MAX_IMPACT_SPEED {
                 let (key, value) = if s.velocity.iter().any(|v| *v != 0.0) {
                     (&vkey, s.velocity)

@@ -138,10 +138,7 @@ fn check_chain_takes(
     let g = scene.gravity;
     let fastest = specs
         .iter()
-        .map(|s| {
-            (s.velocity.iter().map(|v| v * v).sum::<f64>() + 2.0 * g * s.position[2].max(0.0))
-                .sqrt()
-        })
+        .map(|s| s.reach(g))
         .fold(1.0f64, f64::max)
         .min(leidenfrost_model::chain::MAX_IMPACT_SPEED);
     let cfg = leidenfrost_model::chain::ImpactConfig::from_speed(
