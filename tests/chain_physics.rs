@@ -390,6 +390,7 @@ fn adaptive_steps_are_large_in_flight() {
     // the chain flies free and the steps are a share of the stability limit, several times
     // the error-controlled steps of the contact.
     let mut cfg = ImpactConfig::new(0.035, true);
+    cfg.numerics.policy = StepPolicy::Adaptive;
     cfg.trace_interval = Some(1e-12);
     let imp = run_impact(&cfg).unwrap();
     let r = &imp.result;

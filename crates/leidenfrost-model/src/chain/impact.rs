@@ -375,6 +375,11 @@ impl ImpactRun {
         self.chain.time()
     }
 
+    /// Outer time steps taken so far [-] (accepted ones, with the adaptive policy).
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
     /// Whether the chain has left the plate for good (or come to rest on it).
     pub fn is_done(&self) -> bool {
         self.done

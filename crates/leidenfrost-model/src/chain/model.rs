@@ -4,7 +4,11 @@
 //! free flight under gravity. They differ only in the surface penalty on the bottom mass:
 //! `Explicit` applies it in the kicks as written (its step is bounded by k_s and beta_s);
 //! `Implicit` folds it into the drift as a backward-Euler solve (its step is bounded by the
-//! chain's springs only). The vapour pressure is integrated exactly over every sub-step, and the
+//! chain's springs only), and its kicks use the springs' tensions corrected by Takahashi and
+//! Imada's modified potential (see `modify_tensions`), which makes the phase of the chain's
+//! vibrations fourth order in the step at the cost of one more pass: the errors that decide an
+//! impact are those phases (the bottom's late near-misses of the plate). `Explicit` stays the
+//! paper's scheme as written. The vapour pressure is integrated exactly over every sub-step, and the
 //! moments the bottom mass crosses y = 0 and y = l* are located inside the step by solving for
 //! the sub-step that ends exactly on the threshold.
 //!
@@ -104,6 +108,10 @@ pub struct Chain {
     decay_memo: std::cell::Cell<(f64, f64)>,
     /// The last smallest stretch asked about and its stability limit [s].
     limit_memo: std::cell::Cell<(f64, f64)>,
+    /// Scratch of the implicit stepper's modified forces: the springs' tensions at the new
+    /// heights before the correction, padded like `tp` [N], and their tangent stiffnesses [N/m].
+    raw: Vec<f64>,
+    stiffness: Vec<f64>,
     /// Impulse the chain delivered to the plate in the last call to `step` [N s].
     pub last_plate_impulse: f64,
     /// Events located in the last call to `step`, with their times [s].
@@ -161,13 +169,22 @@ impl Chain {
             },
             decay_memo: std::cell::Cell::new((f64::NAN, 0.0)),
             limit_memo: std::cell::Cell::new((f64::NAN, 0.0)),
+            raw: vec![0.0; n + 1],
+            stiffness: vec![0.0; n + 1],
             last_plate_impulse: 0.0,
             last_events: Vec::new(),
             last_error: 0.0,
         };
         let b = &mut chain.bufs[0];
         let zeros = vec![0.0; n + 1];
-        let pass = update_tensions(&b.y, &zeros, &mut b.tp, params.kappa, 1.0 / delta);
+        let pass = update_tensions::<false>(
+            &b.y,
+            &zeros,
+            &mut b.tp,
+            &mut [],
+            params.kappa,
+            1.0 / delta,
+        );
         chain.s.sum_y = pass.sum_y(b.y[0]);
         chain.s.area = params.contact_area_at(chain.s.sum_y / n as f64);
         chain.s.lambda_min = pass.lambda_min;
@@ -614,6 +631,8 @@ impl Chain {
         // Masses 1..N-1: the pending half-kick and this step's first one together, and the
         // drift; then every spring's tension at the new positions.
         let lag = self.s.pending + half;
+        let n_masses = self.len() as f64;
+        let (j2, p_end) = self.pressure_integral(p_mid, half);
         let dst = self.scratch();
         let [a, b, c] = &mut self.bufs;
         let (src, out) = match (self.cur, dst) {
@@ -628,25 +647,55 @@ impl Chain {
         kick_and_drift(src, out, lag / m, lag * g, h);
         out.w[0] = v_drift;
         out.y[0] = y0_new;
-        let pass = update_tensions(
-            &out.y,
-            &src.tp,
-            &mut out.tp,
-            self.params.kappa,
-            1.0 / self.delta,
-        );
+        let modified = self.stepper == Stepper::Implicit;
+        let pass = if modified {
+            update_tensions::<true>(
+                &out.y,
+                &src.tp,
+                &mut self.raw,
+                &mut self.stiffness,
+                self.params.kappa,
+                1.0 / self.delta,
+            )
+        } else {
+            update_tensions::<false>(
+                &out.y,
+                &src.tp,
+                &mut out.tp,
+                &mut [],
+                self.params.kappa,
+                1.0 / self.delta,
+            )
+        };
         let (sum_y, lambda_min) = (pass.sum_y(y0_new), pass.lambda_min);
+        let area_end = self.params.contact_area_at(sum_y / n_masses);
+        let max_change = pass.max_change;
+        if modified {
+            // The force below the bottom mass, as a tension: in contact the plate holds it
+            // (no acceleration), off the plate the vapour pushes it.
+            self.raw[0] = if self.surface && self.s.in_contact {
+                self.raw[1] - m * g
+            } else if self.hot {
+                -p_end * area_end
+            } else {
+                0.0
+            };
+            modify_tensions(
+                &self.raw,
+                &self.stiffness,
+                &mut out.tp,
+                h * h / (12.0 * m),
+            );
+        }
         self.cur = dst;
         self.s.time += h;
         self.s.sum_y = sum_y;
-        self.s.area = self.params.contact_area_at(sum_y / self.len() as f64);
+        self.s.area = area_end;
         self.s.lambda_min = lambda_min;
         self.s.pending = half;
         self.check_folding()?;
 
         // Second kick of the bottom mass.
-        let area_end = self.contact_area();
-        let (j2, p_end) = self.pressure_integral(p_mid, half);
         self.s.pressure = p_end;
         let pen = self.explicit_penalty(y0_new, v_drift);
         plate_impulse += pen * half + j2 * area_end;
@@ -660,7 +709,7 @@ impl Chain {
         // mass also feels the vapour).
         let vapour_end = if self.hot { p_end * area_end } else { 0.0 };
         let a_end = (f0 + vapour_end) / m;
-        let jerk_h = (2.0 * pass.max_change / m).max((a_end - a_start).abs());
+        let jerk_h = (2.0 * max_change / m).max((a_end - a_start).abs());
         self.last_error += h * h * jerk_h / 6.0;
         Ok(plate_impulse)
     }
@@ -816,49 +865,57 @@ impl TensionPass {
 
 /// Tensions of every spring at heights `y` into `tp` (padded: tp[0] = tp[N] = 0), with the
 /// smallest stretch, the largest change from the tensions `old` and the heights' sums.
-fn update_tensions(
+fn update_tensions<const STIFF: bool>(
     y: &[f64],
     old: &[f64],
     tp: &mut [f64],
+    stiffness: &mut [f64],
     kappa: f64,
     inv_delta: f64,
 ) -> TensionPass {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
-        return unsafe { update_tensions_avx2(y, old, tp, kappa, inv_delta) };
+        return unsafe { update_tensions_avx2::<STIFF>(y, old, tp, stiffness, kappa, inv_delta) };
     }
-    update_tensions_body(y, old, tp, kappa, inv_delta)
+    update_tensions_body::<STIFF>(y, old, tp, stiffness, kappa, inv_delta)
 }
 
 /// [`update_tensions_body`] compiled for AVX2 (bit for bit the same numbers).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn update_tensions_avx2(
+fn update_tensions_avx2<const STIFF: bool>(
     y: &[f64],
     old: &[f64],
     tp: &mut [f64],
+    stiffness: &mut [f64],
     kappa: f64,
     inv_delta: f64,
 ) -> TensionPass {
-    update_tensions_body(y, old, tp, kappa, inv_delta)
+    update_tensions_body::<STIFF>(y, old, tp, stiffness, kappa, inv_delta)
 }
 
 #[inline(always)]
-fn update_tensions_body(
+fn update_tensions_body<const STIFF: bool>(
     y: &[f64],
     old: &[f64],
     tp: &mut [f64],
+    stiffness: &mut [f64],
     kappa: f64,
     inv_delta: f64,
 ) -> TensionPass {
     let n = y.len();
+    let kd = kappa * inv_delta;
     let mut lmin = [f64::INFINITY; LANES];
     let mut dmax = [0.0f64; LANES];
     let mut sums = [0.0f64; LANES];
     // The rest of a spring's work once its reciprocal stretch `inv` is known.
-    let mut finish = |l: usize, lambda: f64, inv: f64, hi: f64, old: f64| {
-        let tension = kappa * (lambda - inv * inv);
+    let mut finish = |l: usize, lambda: f64, inv: f64, hi: f64, old: f64, k: &mut f64| {
+        let inv2 = inv * inv;
+        let tension = kappa * (lambda - inv2);
+        if STIFF {
+            *k = kd * (1.0 + 2.0 * inv2 * inv);
+        }
         lmin[l] = if lambda < lmin[l] { lambda } else { lmin[l] };
         let d = (tension - old).abs();
         dmax[l] = if d > dmax[l] { d } else { dmax[l] };
@@ -868,6 +925,9 @@ fn update_tensions_body(
     let (lo, hi) = (&y[..n - 1], &y[1..n]);
     let old = &old[1..n];
     let t = &mut tp[1..n];
+    let mut none = [0.0f64; 2 * LANES];
+    let stiff: &mut [f64] = if STIFF { &mut stiffness[1..n] } else { &mut [] };
+    let mut k_it = stiff.chunks_exact_mut(2 * LANES);
     // Two chunks of LANES springs at a time share one division (the slowest operation here):
     // with p = a b, 1/a = b / p and 1/b = a / p, within 2 ulp.
     const PAIR: usize = 2 * LANES;
@@ -876,6 +936,11 @@ fn update_tensions_body(
     let mut old_it = old.chunks_exact(PAIR);
     let mut t_it = t.chunks_exact_mut(PAIR);
     for (((lo, hi), old), t) in (&mut lo_it).zip(&mut hi_it).zip(&mut old_it).zip(&mut t_it) {
+        let k: &mut [f64] = if STIFF {
+            k_it.next().expect("as many stiffnesses as tensions")
+        } else {
+            &mut none
+        };
         let mut a = [0.0f64; LANES];
         let mut b = [0.0f64; LANES];
         let mut q = [0.0f64; LANES];
@@ -885,10 +950,17 @@ fn update_tensions_body(
             q[l] = 1.0 / (a[l] * b[l]);
         }
         for l in 0..LANES {
-            t[l] = finish(l, a[l], q[l] * b[l], hi[l], old[l]);
+            t[l] = finish(l, a[l], q[l] * b[l], hi[l], old[l], &mut k[l]);
         }
         for l in 0..LANES {
-            t[l + LANES] = finish(l, b[l], q[l] * a[l], hi[l + LANES], old[l + LANES]);
+            t[l + LANES] = finish(
+                l,
+                b[l],
+                q[l] * a[l],
+                hi[l + LANES],
+                old[l + LANES],
+                &mut k[l + LANES],
+            );
         }
     }
     let rest = lo_it
@@ -897,9 +969,14 @@ fn update_tensions_body(
         .zip(hi_it.remainder())
         .zip(old_it.remainder())
         .zip(t_it.into_remainder());
+    let first_rest = n - 1 - lo_it.remainder().len();
     for (k, (((lo, hi), old), t)) in rest.enumerate() {
         let lambda = (hi - lo) * inv_delta;
-        *t = finish(k % LANES, lambda, 1.0 / lambda, *hi, *old);
+        let mut stiff_k = 0.0;
+        *t = finish(k % LANES, lambda, 1.0 / lambda, *hi, *old, &mut stiff_k);
+        if STIFF {
+            stiffness[1 + first_rest + k] = stiff_k;
+        }
     }
     tp[0] = 0.0;
     tp[n] = 0.0;
@@ -908,6 +985,45 @@ fn update_tensions_body(
         max_change: dmax[0].max(dmax[1]).max(dmax[2].max(dmax[3])),
         sums,
     }
+}
+
+/// The implicit stepper's modified forces (Takahashi and Imada's modified potential
+/// V - h^2/24 sum |grad_i V|^2 / m, which makes kick-drift-kick fourth order in the phase of
+/// the chain's vibrations): each spring's tension t_j corrected by c2 k_j m (a_{j+1} - a_j),
+/// c2 = h^2 / (12 m), k_j the spring's tangent stiffness and a the masses' accelerations, whose
+/// differences are second differences of the tensions. `raw` holds the uncorrected tensions
+/// padded like `tp`, with raw[0] the force below the bottom mass written as a tension; the
+/// corrected ones go into `tp`.
+fn modify_tensions(raw: &[f64], stiffness: &[f64], tp: &mut [f64], c2: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { modify_tensions_avx2(raw, stiffness, tp, c2) };
+    }
+    modify_tensions_body(raw, stiffness, tp, c2)
+}
+
+/// [`modify_tensions_body`] compiled for AVX2 (bit for bit the same numbers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn modify_tensions_avx2(raw: &[f64], stiffness: &[f64], tp: &mut [f64], c2: f64) {
+    modify_tensions_body(raw, stiffness, tp, c2)
+}
+
+#[inline(always)]
+fn modify_tensions_body(raw: &[f64], stiffness: &[f64], tp: &mut [f64], c2: f64) {
+    let n = tp.len() - 1;
+    let springs = n - 1;
+    let below = &raw[..springs];
+    let here = &raw[1..=springs];
+    let above = &raw[2..springs + 2];
+    let k = &stiffness[1..=springs];
+    let t = &mut tp[1..=springs];
+    for (((t, c), (a, b)), k) in t.iter_mut().zip(here).zip(above.iter().zip(below)).zip(k) {
+        *t = c + c2 * k * ((a - c) - (c - b));
+    }
+    tp[0] = 0.0;
+    tp[n] = 0.0;
 }
 
 /// Largest offset, in rest lengths, of the bottom mass of an `n`-mass chain below its place in

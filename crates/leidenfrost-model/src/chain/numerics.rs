@@ -11,7 +11,9 @@ use serde::{Deserialize, Serialize};
 pub enum Stepper {
     /// The paper's scheme: symplectic, penalty force applied explicitly as written.
     Explicit,
-    /// Surface penalty solved implicitly: the step is set by the chain, not by k_s. The default.
+    /// Surface penalty solved implicitly: the step is set by the chain, not by k_s; the
+    /// springs' forces carry the modified-potential correction that makes the phase of the
+    /// chain's vibrations fourth order in the step. The default.
     #[default]
     Implicit,
 }
@@ -44,14 +46,16 @@ impl std::str::FromStr for Stepper {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum StepPolicy {
-    /// One step for the whole impact: `dt`, or chosen from the accuracy target.
+    /// One step for the whole impact: `dt`, or chosen from the accuracy target. The default:
+    /// with the implicit stepper's corrected forces it meets an accuracy target in fewer
+    /// steps than the adaptive policy (README, "Speed and accuracy").
+    #[default]
     Fixed,
     /// Error-controlled steps: each step's local error estimate (from the change of every
     /// spring's tension and of the bottom mass's acceleration over it) is kept below a
     /// tolerance per unit time set by the accuracy target; a step beyond it is taken back and
     /// retried shorter. While the chain is off the plate and above it (centre higher than d/2,
-    /// no vapour force) the steps are a fixed share of the stability limit. The default.
-    #[default]
+    /// no vapour force) the steps are a fixed share of the stability limit.
     Adaptive,
 }
 
@@ -96,23 +100,26 @@ pub const ACCURACY_RANGE: [f64; 2] = [1e-6, 0.1];
 pub const ADAPTIVE_TOLERANCE_PER_ACCURACY: f64 = 0.6;
 
 /// Fixed step, in bond transit times delta/c, chosen for the accuracy target
-/// `FIXED_REFERENCE_ACCURACY`: 0.9 times the 1e-6 s (0.0527 transits at N = 201) whose
-/// largest rebound error over the Fig. 4d heights was measured to be that target; the 10 %
+/// `FIXED_REFERENCE_ACCURACY`: 0.85 times the 1.5e-6 s (0.0790 transits at N = 201) whose
+/// largest rebound error over the Fig. 4d heights was measured to be that target; the 15 %
 /// margin on the step because that error is not smooth in the step (late near-misses of the
-/// ringing bottom switch touches on and off).
-pub const FIXED_STEP_PER_TRANSIT: f64 = 0.9 * 0.0527;
+/// ringing bottom switch touches on and off: 1.427 us erred by 2.51e-3 where 1.457 us erred
+/// by 1.73e-3 and 1.5 us by 2.02e-3).
+pub const FIXED_STEP_PER_TRANSIT: f64 = 0.85 * 0.0790;
 
-/// The largest rebound error [-] over the Fig. 4d heights of a fixed step of
-/// `FIXED_STEP_PER_TRANSIT` transit times.
-pub const FIXED_REFERENCE_ACCURACY: f64 = 2.84e-3;
+/// The largest rebound error [-] over the Fig. 4d heights of a fixed step of 1.5e-6 s.
+pub const FIXED_REFERENCE_ACCURACY: f64 = 2.02e-3;
 
 /// Exponents of the fixed step's dependence on the accuracy target, below and above the
 /// reference: the step is FIXED_STEP_PER_TRANSIT (target / reference)^exponent. Measured
-/// largest rebound errors over the Fig. 4d heights for fixed implicit steps of 0.5, 0.7, 1,
-/// 1.5, 2 and 3 us: 1.12e-3, 1.85e-3, 2.84e-3, 4.21e-3, 9.31e-3, 1.94e-2; the exponents are
-/// the smallest (below) and largest (above) that keep every measured step's error within the
-/// target it would be chosen for.
-pub const FIXED_ACCURACY_EXPONENTS: [f64; 2] = [0.83, 0.57];
+/// largest rebound errors over the Fig. 4d heights (hot and cold, against explicit
+/// dt = 1e-8 s) for fixed implicit steps of 0.5, 0.7, 1, 1.25, 1.5, 1.75, 2, 2.25 and 2.5 us:
+/// 9.78e-5, 3.41e-4, 7.29e-4, 1.34e-3, 2.02e-3, 4.12e-3, 5.09e-3, 1.43e-2, 1.06e-2 (3 us is
+/// beyond the stability limit of the most compressed spring) (the error grows as about h^2.7:
+/// fourth order in the phase, lower at the plate's switches); the exponents are the smallest
+/// (below) and largest (above) that keep every measured step's error within the target it
+/// would be chosen for.
+pub const FIXED_ACCURACY_EXPONENTS: [f64; 2] = [0.34, 0.29];
 
 /// How the chain is stepped.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
