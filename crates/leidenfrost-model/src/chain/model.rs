@@ -177,14 +177,8 @@ impl Chain {
         };
         let b = &mut chain.bufs[0];
         let zeros = vec![0.0; n + 1];
-        let pass = update_tensions::<false>(
-            &b.y,
-            &zeros,
-            &mut b.tp,
-            &mut [],
-            params.kappa,
-            1.0 / delta,
-        );
+        let pass =
+            update_tensions::<false>(&b.y, &zeros, &mut b.tp, &mut [], params.kappa, 1.0 / delta);
         chain.s.sum_y = pass.sum_y(b.y[0]);
         chain.s.area = params.contact_area_at(chain.s.sum_y / n as f64);
         chain.s.lambda_min = pass.lambda_min;
@@ -680,12 +674,7 @@ impl Chain {
             } else {
                 0.0
             };
-            modify_tensions(
-                &self.raw,
-                &self.stiffness,
-                &mut out.tp,
-                h * h / (12.0 * m),
-            );
+            modify_tensions(&self.raw, &self.stiffness, &mut out.tp, h * h / (12.0 * m));
         }
         self.cur = dst;
         self.s.time += h;
