@@ -500,3 +500,73 @@ fn the_level_of_detail_in_n_is_the_smallest_measured_within_the_target() {
         }
     }
 }
+
+#[test]
+fn corrected_forces_remove_the_phase_drift_of_the_ringing() {
+    // A free, gently ringing chain (no plate, linear regime). The plain scheme (the explicit
+    // stepper, no plate: kick-drift-kick) runs every mode slightly fast, by (omega h)^2 / 24,
+    // so its error grows with time (~4x from 4 000 to 16 000 steps) and falls as h^2. The
+    // implicit stepper's corrected tensions (Takahashi-Imada) remove that drift to fourth
+    // order: what is left is a bounded O(h^2) offset that does not grow, far below the plain
+    // scheme's error.
+    let p = ChainParams {
+        n: 21,
+        gravity: 0.0,
+        ..ChainParams::default()
+    };
+    let start = |stepper| {
+        let mut c = Chain::new(p, stepper, false, false, 0.01, 0.0).unwrap();
+        for (i, v) in c.velocities_mut().iter_mut().enumerate() {
+            *v = 4e-3 * ((i as f64 * 0.9).sin() + 0.5 * (i as f64 * 2.3).cos());
+        }
+        c
+    };
+    let h = 0.1 * p.chain_stability_limit(1.0);
+    // Heights after 4 000 and 16 000 steps of h, at the step dt.
+    let run = |stepper, dt: f64| {
+        let mut c = start(stepper);
+        let per = (h / dt).round() as usize;
+        let mut out = Vec::new();
+        for (k, steps) in [4000usize, 16_000].into_iter().enumerate() {
+            let from = if k == 0 { 0 } else { 4000 };
+            for _ in 0..(steps - from) * per {
+                c.step(dt).unwrap();
+            }
+            out.push(c.heights().to_vec());
+        }
+        out
+    };
+    let exact = run(Stepper::Implicit, h / 16.0);
+    let errors = |stepper, dt| {
+        let got = run(stepper, dt);
+        let worst = |k: usize| {
+            got[k]
+                .iter()
+                .zip(&exact[k])
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        };
+        (worst(0), worst(1))
+    };
+    let (plain, plain_late) = errors(Stepper::Explicit, h);
+    let (plain_half, _) = errors(Stepper::Explicit, h / 2.0);
+    let (corrected, corrected_late) = errors(Stepper::Implicit, h);
+    let growth_plain = plain_late / plain;
+    let growth_corrected = corrected_late / corrected;
+    assert!(
+        (3.0..5.5).contains(&(plain / plain_half)),
+        "plain scheme: error {plain:e} at h, {plain_half:e} at h/2"
+    );
+    assert!(
+        growth_plain > 2.0,
+        "plain scheme: error grows {growth_plain}x over 4x the time"
+    );
+    assert!(
+        growth_corrected < 1.5,
+        "corrected: error grows {growth_corrected}x over 4x the time ({corrected:e} -> {corrected_late:e})"
+    );
+    assert!(
+        corrected_late < 0.01 * plain_late,
+        "corrected {corrected_late:e} vs plain {plain_late:e} after 16 000 steps"
+    );
+}
