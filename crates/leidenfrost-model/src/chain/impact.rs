@@ -256,6 +256,14 @@ const ADAPTIVE_STABILITY_SHARE: f64 = 0.5;
 /// (measured: the closest approach of a near miss moves by < 0.2 um against fine steps).
 const FLIGHT_STABILITY_SHARE: f64 = 0.2;
 
+/// Share of the stability limit the automatic fixed step grows to while the chain is off the
+/// plate with its centre above d/2 (free flight, as `FLIGHT_STABILITY_SHARE`): the rebound height
+/// is exact there whatever the step, and the corrected forces keep the ringing's phase.
+/// Measured over the 40 heights of Fig. 4d: the worst errors do not move (2.45e-3 / 1.69e-2 with
+/// or without it, 0.2 and 0.35 alike) and a hot 3.5 cm impact takes 5 800 steps at 0.35 instead
+/// of 7 152; at 0.5 a chain folded in flight. 0.3 keeps a margin to that.
+const FIXED_FLIGHT_STABILITY_SHARE: f64 = 0.3;
+
 /// Growth and shrink limits of the adaptive step per step.
 const ADAPTIVE_GROWTH: [f64; 2] = [0.2, 2.0];
 
@@ -457,8 +465,21 @@ impl ImpactRun {
             }
             let dt = match self.cfg.numerics.effective_policy() {
                 StepPolicy::Fixed => {
-                    self.chain.step(self.dt)?;
-                    self.dt
+                    let chain = &self.chain;
+                    let h = if self.automatic
+                        && !chain.in_contact()
+                        && chain.gap() > 0.0
+                        && chain.centre_height() > radius
+                    {
+                        // Halved with the step, should the chain have folded.
+                        let share =
+                            FIXED_FLIGHT_STABILITY_SHARE * 0.5f64.powi(self.dt_halvings as i32);
+                        self.dt.max(share * chain.stability_limit())
+                    } else {
+                        self.dt
+                    };
+                    self.chain.step(h)?;
+                    h
                 }
                 StepPolicy::Adaptive => self.adaptive_step(radius)?,
             };
