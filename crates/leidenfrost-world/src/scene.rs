@@ -249,7 +249,7 @@ pub struct Model {
     pub contact_area: ContactArea,
     /// Stepper of the chain; default implicit.
     pub stepper: Stepper,
-    /// How the chain's steps are chosen when `dt` is left out; default adaptive.
+    /// How the chain's steps are chosen when `dt` is left out; default fixed (README, "Time steps").
     pub policy: StepPolicy,
     /// Chain time step [s], in [1e-12, 1e-3]; left out: automatic.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -261,7 +261,9 @@ const FLIGHT_STABILITY_SHARE: f64 = 0.2;
 /// is exact there whatever the step, and the corrected forces keep the ringing's phase.
 /// Measured over the 40 heights of Fig. 4d: the worst errors do not move (2.45e-3 / 1.69e-2 with
 /// or without it, 0.2 and 0.35 alike) and a hot 3.5 cm impact takes 5 800 steps at 0.35 instead
-/// of 7 152; at 0.5 a chain folded in flight. 0.3 keeps a margin to that.
+/// of 7 152 (6 448 at 0.2); at 0.5 a chain folded in flight. 0.3 keeps a margin to that. (The
+/// `printed` contact-area law at 3.5 cm has a near-miss in flight that steps of 0.2 and 0.3 of
+/// the limit alike turn into a touch at accuracy 1e-3; README, "The contact-area law".)
 const FIXED_FLIGHT_STABILITY_SHARE: f64 = 0.3;
 
 /// Growth and shrink limits of the adaptive step per step.

@@ -380,8 +380,8 @@ pub struct RefusedSetting {
 /// energy injection (hot minus cold). Runs one after another so wall times are comparable;
 /// the wall time of a setting is the median over `plan.repeats` runs of its hot impact when
 /// one run takes under 0.1 s. The first row is the reference itself; settings whose step the
-/// stepper refuses as unstable are listed apart. Each row says whether it is on the
-/// speed-accuracy frontier.
+/// stepper refuses as unstable (at the plan's height or any further one) are listed apart.
+/// Each row says whether it is on the speed-accuracy frontier.
 pub fn tradeoff(
     params: &ChainParams,
     plan: &TradeoffPlan,
@@ -450,7 +450,20 @@ pub fn tradeoff(
                 .iter()
                 .flat_map(|&h| [(p, h, true), (p, h, false)])
                 .collect();
-            let got = run_all("tradeoff: heights", &num, &runs)?;
+            let got = match run_all("tradeoff: heights", &num, &runs) {
+                Ok(got) => got,
+                // A step stable at the plan's height may not be at every further one.
+                Err(e @ Error::UnstableStep { .. }) => {
+                    refused.push(RefusedSetting {
+                        stepper: setting.stepper.name(),
+                        n: setting.n,
+                        dt: num.dt,
+                        reason: format!("at one of the further heights: {e}"),
+                    });
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
             let mut worst = (rebound_error, injection_error, height);
             for (r, q) in got.chunks(2).zip(extra_ref.chunks(2)) {
                 let (h, c) = (&r[0], &r[1]);
