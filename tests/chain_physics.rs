@@ -570,3 +570,36 @@ fn corrected_forces_remove_the_phase_drift_of_the_ringing() {
         "corrected {corrected_late:e} vs plain {plain_late:e} after 16 000 steps"
     );
 }
+
+#[test]
+fn tradeoff_lists_a_step_unstable_at_a_further_height_as_refused() {
+    // 7e-6 s is within the stability limit of the gently compressed chain of a 2 mm drop but
+    // beyond that of a 10 cm one: the setting is listed as refused, naming the further height's
+    // failure, and the run goes on with the others.
+    use leidenfrost::studies::{self, TradeoffPlan, TradeoffSetting};
+    let plan = TradeoffPlan {
+        height: 0.002,
+        settings: vec![
+            TradeoffSetting::fixed(Stepper::Implicit, 201, 7e-6),
+            TradeoffSetting::fixed(Stepper::Implicit, 201, 1e-6),
+        ],
+        repeats: 1,
+        error_heights: vec![0.1],
+    };
+    let (rows, refused) = studies::tradeoff(&ChainParams::default(), &plan).unwrap();
+    assert_eq!(refused.len(), 1, "{refused:?}");
+    assert_eq!(refused[0].dt, Some(7e-6));
+    assert!(
+        refused[0].reason.contains("further heights"),
+        "{}",
+        refused[0].reason
+    );
+    // The reference row and the stable setting, whose worst error covers the further height.
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[1].dt, 1e-6);
+    assert!(
+        rows[1]
+            .worst_rebound_error
+            .is_some_and(|e| e.is_finite() && e < 0.01)
+    );
+}

@@ -168,8 +168,9 @@ pub struct TradeoffPlan {
 }
 
 impl Default for TradeoffPlan {
-    /// The default numerics first; then, at N = 201, the adaptive policy at accuracy targets
-    /// from 1e-4 to 3e-2, the fixed policy's automatic step at 1e-3, 2.5e-3 and 1e-2, fixed
+    /// At N = 201, the adaptive policy at accuracy targets from 1e-4 to 3e-2 (the default
+    /// target first), the fixed policy's automatic step at 1e-3, 2.5e-3 (the default numerics)
+    /// and 1e-2, fixed
     /// implicit steps from 1e-7 to 1e-5 s (the last beyond the compressed chain's limit, to
     /// show the refusal), explicit steps near its limit and the explicit stepper under the
     /// adaptive policy; and both policies at the default target for N = 51, 101, 151 and 401.
