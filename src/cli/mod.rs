@@ -171,13 +171,15 @@ impl ModelArgs {
 /// How the equations are stepped.
 #[derive(Args, Clone)]
 pub struct NumericsArgs {
-    /// Time stepper: `implicit` (surface penalty solved implicitly; step set by the chain) or
-    /// `explicit` (the paper's scheme; step bounded by the stiff surface, ~7e-8 s).
+    /// Time stepper: `implicit` (surface penalty solved implicitly, step set by the chain;
+    /// springs' forces corrected for the step's phase error) or `explicit` (the paper's scheme;
+    /// step bounded by the stiff surface, ~7e-8 s).
     #[arg(long, default_value = Stepper::default().name(),
           value_parser = names::<Stepper>(&Stepper::NAMES))]
     pub stepper: Stepper,
-    /// How the steps are chosen: `adaptive` (error-controlled steps, large ones in flight) or
-    /// `fixed` (one step for the impact, from --accuracy) (not used with --dt).
+    /// How the steps are chosen: `fixed` (one step from --accuracy, larger in free flight after
+    /// the last lift-off) or `adaptive` (error-controlled steps, large ones in flight) (not used
+    /// with --dt).
     #[arg(long, default_value = StepPolicy::default().name(),
           value_parser = names::<StepPolicy>(&StepPolicy::NAMES))]
     pub policy: StepPolicy,
