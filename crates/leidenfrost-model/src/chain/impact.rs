@@ -468,11 +468,7 @@ impl ImpactRun {
             let dt = match self.cfg.numerics.effective_policy() {
                 StepPolicy::Fixed => {
                     let chain = &self.chain;
-                    let h = if self.automatic
-                        && !chain.in_contact()
-                        && chain.gap() > 0.0
-                        && chain.centre_height() > radius
-                    {
+                    let h = if self.automatic && chain.in_free_flight() {
                         // Halved with the step, should the chain have folded.
                         let share =
                             FIXED_FLIGHT_STABILITY_SHARE * 0.5f64.powi(self.dt_halvings as i32);
@@ -483,7 +479,7 @@ impl ImpactRun {
                     self.chain.step(h)?;
                     h
                 }
-                StepPolicy::Adaptive => self.adaptive_step(radius)?,
+                StepPolicy::Adaptive => self.adaptive_step()?,
             };
             self.h_range = (self.h_range.0.min(dt), self.h_range.1.max(dt));
             let chain = &mut self.chain;
@@ -546,11 +542,7 @@ impl ImpactRun {
 
             // End: off the plate, rising, and the bottom can no longer reach the plate before
             // the apex (see `cannot_touch_before_apex`).
-            if !chain.in_contact()
-                && gap > 0.0
-                && chain.centre_height() > radius
-                && self.steps.is_multiple_of(END_CHECK_EVERY)
-            {
+            if self.steps.is_multiple_of(END_CHECK_EVERY) && chain.in_free_flight() {
                 let rise = chain.centre_height() - radius;
                 if chain.centre_velocity() <= 0.0 || self.cannot_touch_before_apex(rise) {
                     // At the apex whatever comes next is the next impact.
@@ -563,7 +555,7 @@ impl ImpactRun {
 
     /// One step of the adaptive policy; returns its length [s].
     ///
-    /// Off the plate with the centre above d/2 (`radius`), where no vapour pushes, the step is
+    /// In free flight ([`Chain::in_free_flight`]), where no vapour pushes, the step is
     /// `FLIGHT_STABILITY_SHARE` of the stability limit. Otherwise the step is tried with the
     /// length the controller proposes (at most `ADAPTIVE_STABILITY_SHARE` of the stability
     /// limit) and its error estimate e ([`Chain::last_error`]) compared with the tolerance
@@ -571,14 +563,14 @@ impl ImpactRun {
     /// shorter, and the next step is h 0.9 r^(-1/2) (the estimate grows as h^2 per unit time),
     /// within `ADAPTIVE_GROWTH`. A step that folds the chain is taken back and retried at a
     /// quarter.
-    fn adaptive_step(&mut self, radius: f64) -> Result<f64> {
+    fn adaptive_step(&mut self) -> Result<f64> {
         let tol = self.cfg.numerics.adaptive_tolerance();
         let h_floor = self.h_floor;
         let mut rejections = 0u32;
         loop {
             let chain = &mut self.chain;
             let limit = chain.stability_limit();
-            let free = !chain.in_contact() && chain.gap() > 0.0 && chain.centre_height() > radius;
+            let free = chain.in_free_flight();
             let h = if free {
                 FLIGHT_STABILITY_SHARE * limit
             } else {

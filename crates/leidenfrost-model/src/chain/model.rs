@@ -177,8 +177,14 @@ impl Chain {
         };
         let b = &mut chain.bufs[0];
         let zeros = vec![0.0; n + 1];
-        let pass =
-            update_tensions::<false>(&b.y, &zeros, &mut b.tp, &mut [], params.kappa, 1.0 / delta);
+        let pass = update_tensions::<false>(
+            &b.y,
+            &zeros,
+            &mut b.tp,
+            &mut chain.stiffness,
+            params.kappa,
+            1.0 / delta,
+        );
         chain.s.sum_y = pass.sum_y(b.y[0]);
         chain.s.area = params.contact_area_at(chain.s.sum_y / n as f64);
         chain.s.lambda_min = pass.lambda_min;
@@ -303,6 +309,12 @@ impl Chain {
             0.0
         };
         self.buf().tp[1] - self.m * self.params.gravity + pressure
+    }
+
+    /// Whether the chain flies free: off the plate, above it, and its centre above d/2, where
+    /// no vapour pushes (the contact area of either law is zero there).
+    pub fn in_free_flight(&self) -> bool {
+        !self.s.in_contact && self.gap() > 0.0 && self.centre_height() > self.params.sphere.radius()
     }
 
     /// Centre-of-mass height [m].
@@ -656,7 +668,7 @@ impl Chain {
                 &out.y,
                 &src.tp,
                 &mut out.tp,
-                &mut [],
+                &mut self.stiffness,
                 self.params.kappa,
                 1.0 / self.delta,
             )
@@ -853,7 +865,9 @@ impl TensionPass {
 }
 
 /// Tensions of every spring at heights `y` into `tp` (padded: tp[0] = tp[N] = 0), with the
-/// smallest stretch, the largest change from the tensions `old` and the heights' sums.
+/// smallest stretch, the largest change from the tensions `old` and the heights' sums; with
+/// `STIFF`, also each spring's tangent stiffness into `stiffness` (padded like `tp`; untouched
+/// otherwise).
 fn update_tensions<const STIFF: bool>(
     y: &[f64],
     old: &[f64],
@@ -914,9 +928,6 @@ fn update_tensions_body<const STIFF: bool>(
     let (lo, hi) = (&y[..n - 1], &y[1..n]);
     let old = &old[1..n];
     let t = &mut tp[1..n];
-    let mut none = [0.0f64; 2 * LANES];
-    let stiff: &mut [f64] = if STIFF { &mut stiffness[1..n] } else { &mut [] };
-    let mut k_it = stiff.chunks_exact_mut(2 * LANES);
     // Two chunks of LANES springs at a time share one division (the slowest operation here):
     // with p = a b, 1/a = b / p and 1/b = a / p, within 2 ulp.
     const PAIR: usize = 2 * LANES;
@@ -924,12 +935,13 @@ fn update_tensions_body<const STIFF: bool>(
     let mut hi_it = hi.chunks_exact(PAIR);
     let mut old_it = old.chunks_exact(PAIR);
     let mut t_it = t.chunks_exact_mut(PAIR);
-    for (((lo, hi), old), t) in (&mut lo_it).zip(&mut hi_it).zip(&mut old_it).zip(&mut t_it) {
-        let k: &mut [f64] = if STIFF {
-            k_it.next().expect("as many stiffnesses as tensions")
-        } else {
-            &mut none
-        };
+    let mut k_it = stiffness[1..n].chunks_exact_mut(PAIR);
+    for ((((lo, hi), old), t), k) in (&mut lo_it)
+        .zip(&mut hi_it)
+        .zip(&mut old_it)
+        .zip(&mut t_it)
+        .zip(&mut k_it)
+    {
         let mut a = [0.0f64; LANES];
         let mut b = [0.0f64; LANES];
         let mut q = [0.0f64; LANES];
@@ -957,15 +969,11 @@ fn update_tensions_body<const STIFF: bool>(
         .iter()
         .zip(hi_it.remainder())
         .zip(old_it.remainder())
-        .zip(t_it.into_remainder());
-    let first_rest = n - 1 - lo_it.remainder().len();
-    for (k, (((lo, hi), old), t)) in rest.enumerate() {
+        .zip(t_it.into_remainder())
+        .zip(k_it.into_remainder());
+    for (l, ((((lo, hi), old), t), k)) in rest.enumerate() {
         let lambda = (hi - lo) * inv_delta;
-        let mut stiff_k = 0.0;
-        *t = finish(k % LANES, lambda, 1.0 / lambda, *hi, *old, &mut stiff_k);
-        if STIFF {
-            stiffness[1 + first_rest + k] = stiff_k;
-        }
+        *t = finish(l % LANES, lambda, 1.0 / lambda, *hi, *old, k);
     }
     tp[0] = 0.0;
     tp[n] = 0.0;

@@ -375,6 +375,17 @@ pub struct RefusedSetting {
     pub reason: String,
 }
 
+impl RefusedSetting {
+    fn new(setting: &TradeoffSetting, reason: String) -> Self {
+        RefusedSetting {
+            stepper: setting.stepper.name(),
+            n: setting.n,
+            dt: setting.numerics.dt,
+            reason,
+        }
+    }
+}
+
 /// The speed-accuracy trade of one hot impact at the plan's height: each setting against the
 /// reference (explicit stepper, dt = 1e-8 s, N = 201), rebound height of the hot impact and
 /// energy injection (hot minus cold). Runs one after another so wall times are comparable;
@@ -419,12 +430,7 @@ pub fn tradeoff(
             (Err(e @ Error::UnstableStep { .. }), _) | (_, Err(e @ Error::UnstableStep { .. }))
                 if !rows.is_empty() =>
             {
-                refused.push(RefusedSetting {
-                    stepper: setting.stepper.name(),
-                    n: setting.n,
-                    dt: num.dt,
-                    reason: e.to_string(),
-                });
+                refused.push(RefusedSetting::new(setting, e.to_string()));
                 continue;
             }
             (Err(e), _) | (_, Err(e)) => return Err(e),
@@ -454,12 +460,8 @@ pub fn tradeoff(
                 Ok(got) => got,
                 // A step stable at the plan's height may not be at every further one.
                 Err(e @ Error::UnstableStep { .. }) => {
-                    refused.push(RefusedSetting {
-                        stepper: setting.stepper.name(),
-                        n: setting.n,
-                        dt: num.dt,
-                        reason: format!("at one of the further heights: {e}"),
-                    });
+                    let reason = format!("at one of the further heights: {e}");
+                    refused.push(RefusedSetting::new(setting, reason));
                     continue;
                 }
                 Err(e) => return Err(e),
