@@ -1,5 +1,8 @@
 //! The command line's contracts: JSON keys, exit code 2 on bad input, no partial files.
 
+// A build without the recording runs the tests that need none; what only those use is idle.
+#![cfg_attr(not(feature = "recording"), allow(dead_code, unused_imports))]
+
 mod common;
 
 use std::path::PathBuf;
@@ -330,6 +333,7 @@ fn bounce_output_feeds_analyze_and_bad_contact_files_name_the_line() {
     }
 }
 
+#[cfg(feature = "recording")]
 #[test]
 fn run_writes_its_outputs_and_refuses_bad_scenes() {
     let scene = temp("mini.toml");
@@ -411,6 +415,7 @@ fn run_writes_its_outputs_and_refuses_bad_scenes() {
     }
 }
 
+#[cfg(feature = "recording")]
 #[test]
 fn ctrl_c_ends_the_run_with_a_complete_recording_and_exit_130() {
     let rrd = temp("interrupted.rrd");

@@ -1,6 +1,9 @@
 //! Nothing lost, nothing clobbered: signals, broken pipes, bounded input, cost estimates,
 //! strict arrays, stale temporary files. Each test is one class of hostile input.
 
+// A build without the recording runs the tests that need none; what only those use is idle.
+#![cfg_attr(not(feature = "recording"), allow(dead_code, unused_imports))]
+
 mod common;
 
 use std::io::Read;
@@ -45,6 +48,7 @@ fn refused(dir: &Path, args: &[&str]) -> String {
 
 /// Starts `run` on fig1a for 60 s with every output, waits until it is well into the run,
 /// sends `signal`, and returns the exit status and the directory.
+#[cfg(feature = "recording")]
 fn signalled_run(name: &str, signal: i32) -> (std::process::ExitStatus, PathBuf, String) {
     let d = temp(name);
     let mut child = bin()
@@ -103,6 +107,7 @@ fn signalled_run(name: &str, signal: i32) -> (std::process::ExitStatus, PathBuf,
     (status, d, stdout)
 }
 
+#[cfg(feature = "recording")]
 #[test]
 fn sigterm_and_sighup_end_a_run_with_complete_outputs_marked_interrupted() {
     for (signal, code) in [(libc::SIGTERM, 143), (libc::SIGHUP, 129)] {
@@ -180,6 +185,7 @@ fn a_closed_pipe_ends_quietly_without_a_panic() {
     );
 }
 
+#[cfg(feature = "recording")]
 #[test]
 fn leftovers_of_a_killed_run_are_removed_by_the_next_run_of_the_same_outputs() {
     let d = temp("stale");

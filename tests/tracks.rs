@@ -1,5 +1,8 @@
 //! Tracks against video: trackpy's format in and out, the rendered video, the kick calibration.
 
+// A build without the recording runs the tests that need none; what only those use is idle.
+#![cfg_attr(not(feature = "recording"), allow(dead_code, unused_imports))]
+
 mod common;
 
 use leidenfrost::analysis::tracks::read::{Units, read_tracks};
@@ -377,6 +380,7 @@ drop_height = [0.01, 0.04]
     assert!(fit.distance.speed_ks < 0.1, "{:?}", fit.distance);
 }
 
+#[cfg(feature = "recording")]
 #[test]
 fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
     let d = temp_dir("rrd");

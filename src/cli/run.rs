@@ -4,12 +4,12 @@ use super::tracks::CameraArgs;
 use super::{names, print};
 use clap::{Args, ValueEnum};
 use leidenfrost::analysis::tracks::read::{Units, read_tracks};
-use leidenfrost::error::{Result, check_count};
+use leidenfrost::error::{Error, Result, check_count};
 use leidenfrost::output::camera::{FrameSampler, FrameSink, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::plot;
 use leidenfrost::output::plot::world::Trails;
-use leidenfrost::output::recording::Recorder;
+use leidenfrost::output::recording::{self, Recorder};
 use leidenfrost::output::table::CsvStream;
 use leidenfrost::world::response::MapSource;
 use leidenfrost::world::scene::{self, Fidelity};
@@ -135,7 +135,21 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
             p.as_ref().map(PathBuf::from)
         }
     };
-    let rrd = a.rrd.clone().or_else(|| from_scene(&sc.output.rrd));
+    let rrd = match a.rrd.clone().or_else(|| from_scene(&sc.output.rrd)) {
+        // A build without the recording: refuse the flag, skip the scene's output with a word.
+        Some(p) if !recording::AVAILABLE => {
+            if a.rrd.is_some() {
+                return Err(Error::invalid("--rrd", p.display(), recording::ABSENT));
+            }
+            eprintln!(
+                "warning: output.rrd ({}) not written: {}",
+                p.display(),
+                recording::ABSENT
+            );
+            None
+        }
+        rrd => rrd,
+    };
     let tracks_path = a.tracks.clone().or_else(|| from_scene(&sc.output.tracks));
     let impacts_path = a.impacts.clone().or_else(|| from_scene(&sc.output.impacts));
     let plot_path = a.plot.clone().or_else(|| from_scene(&sc.output.plot));

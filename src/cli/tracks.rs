@@ -326,11 +326,11 @@ pub fn render(a: RenderArgs) -> Result<()> {
     }
     let duration = a.duration.unwrap_or(sc.duration);
     check_range("--duration", duration, 1e-6, 1e5)?;
-    let frames = (duration * camera.fps).floor() as u64 + 1;
     let tmp = out.reserve(&a.out);
     let images = if mp4 {
         #[cfg(feature = "h264")]
         {
+            let frames = (duration * camera.fps).floor() as u64 + 1;
             Images::Mp4(Box::new(leidenfrost::output::video::Mp4Writer::create(
                 &tmp, &camera, frames,
             )?))

@@ -9,7 +9,14 @@
 pub mod audio;
 pub mod camera;
 pub mod files;
+pub mod palette;
 pub mod plot;
+#[cfg(feature = "recording")]
 pub mod recording;
+#[cfg(not(feature = "recording"))]
+#[path = "recording_absent.rs"]
+pub mod recording;
+#[cfg(feature = "recording")]
+mod rerun;
 pub mod table;
 pub mod video;

@@ -26,6 +26,8 @@
 //! always complete; a recorder dropped without `finish` removes its temporary file. A
 //! [`Recorder`] is a world [`Observer`]: it records the run it observes.
 
+pub use crate::palette::sphere_color;
+use crate::rerun;
 use leidenfrost_model::error::{Error, Result, check_range};
 use leidenfrost_world::plate::Plate;
 use leidenfrost_world::sim::{ChainSample, ImpactRow, Observer};
@@ -42,19 +44,12 @@ pub mod inspect;
 /// Name of the recording's timeline [s].
 pub const TIMELINE: &str = "sim_time";
 
-/// Colours of spheres 0 to 9 (Tableau 10); later ids get hues a golden angle apart.
-const PALETTE: [[u8; 3]; 10] = [
-    [31, 119, 180],
-    [255, 127, 14],
-    [44, 160, 44],
-    [214, 39, 40],
-    [148, 103, 189],
-    [140, 86, 75],
-    [227, 119, 194],
-    [127, 127, 127],
-    [188, 189, 34],
-    [23, 190, 207],
-];
+/// Whether this build can write rerun recordings (the `recording` feature).
+pub const AVAILABLE: bool = true;
+
+/// What the CLI says of a recording asked of a build without one (never, in this build).
+pub const ABSENT: &str = "";
+
 /// Colour of a hot plate.
 const HOT_PLATE: [u8; 3] = [200, 70, 50];
 /// Colour of a cold plate.
@@ -115,28 +110,6 @@ impl std::fmt::Debug for Recorder {
             .field("trail_seconds", &self.trail_seconds)
             .finish_non_exhaustive()
     }
-}
-
-/// The colour of sphere `id`, as RGB; shared by the recording and [`crate::plot::tracks`].
-pub fn sphere_color(id: usize) -> [u8; 3] {
-    if let Some(c) = PALETTE.get(id) {
-        return *c;
-    }
-    // Golden-angle hues, at a saturation and value that read on light and dark backgrounds.
-    let hue = (id as f64 * 0.618_033_988_749_895).fract() * 6.0;
-    let (s, v) = (0.75, 0.85);
-    let c = v * s;
-    let x = c * (1.0 - (hue % 2.0 - 1.0).abs());
-    let (r, g, b) = match hue as u32 {
-        0 => (c, x, 0.0),
-        1 => (x, c, 0.0),
-        2 => (0.0, c, x),
-        3 => (0.0, x, c),
-        4 => (x, 0.0, c),
-        _ => (c, 0.0, x),
-    };
-    let m = v - c;
-    [r, g, b].map(|u| ((u + m) * 255.0).round() as u8)
 }
 
 fn color(id: usize) -> Color {
@@ -705,6 +678,7 @@ fn rim(plate: &Plate) -> Vec<Vec<[f32; 3]>> {
 /// paths the viewer reads them from.
 mod blueprint {
     use super::TIMELINE;
+    use crate::rerun;
     use rerun::blueprint::components::ContainerKind;
     use rerun::datatypes::{TimeInt, TimeRange, TimeRangeBoundary, VisibleTimeRange};
     use rerun::external::re_log_types::BlueprintActivationCommand;

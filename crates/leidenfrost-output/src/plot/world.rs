@@ -13,7 +13,7 @@ const PLATE_OUTLINE: RGBColor = RGBColor(190, 190, 190);
 const TRACKS_IN_LEGEND: usize = 10;
 
 /// Paper Fig. 1a: top-down tracks of spheres on the plate, as (sphere id, (x [m], y [m]) in
-/// time order), one colour per id (the recording's, [`crate::recording::sphere_color`]), each
+/// time order), one colour per id (the recording's, [`crate::palette::sphere_color`]), each
 /// ending in a filled circle at its last point, with the plate's outline: a square of
 /// half-size `plate.radius` for a flat plate, a circle of that radius for a dish. Equal
 /// aspect, axes in cm.
@@ -62,7 +62,7 @@ pub fn tracks(
             PLATE_OUTLINE.stroke_width(2),
         ))?;
         for (id, points) in &drawn {
-            let [r, g, b] = crate::recording::sphere_color(*id);
+            let [r, g, b] = crate::palette::sphere_color(*id);
             let style = Style::line(RGBColor(r, g, b), true);
             let series = c.draw_series(
                 std::iter::once(

@@ -4,6 +4,7 @@
 
 use super::TIMELINE;
 use super::blueprint::VIEW_TOP;
+use crate::rerun;
 use leidenfrost_model::error::{Error, Result};
 use rerun::components::Position2D;
 use rerun::datatypes::TimeRange;
