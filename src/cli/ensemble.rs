@@ -165,13 +165,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         Some(s) => Shard::parse(s, "--shard")?,
         None => Shard::from_slurm_env()?.unwrap_or(Shard::ALL),
     };
-    if a.out.exists() && !a.out.is_dir() {
-        return Err(Error::invalid(
-            "--out",
-            a.out.display(),
-            "a directory (this is a file)",
-        ));
-    }
+    leidenfrost::output::files::check_directory("--out", &a.out)?;
     let statuses: Vec<Status> = plan.members.iter().map(|m| status(&a.out, m)).collect();
     if a.list {
         return list(&a, &plan, &statuses);
@@ -184,6 +178,14 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         .map(|(m, _)| leidenfrost::world::cost::run(&m.scene, m.scene.fidelity, m.scene.duration))
         .sum();
     super::confirm("the shard's members", estimate, a.yes)?;
+    // The expanded plan goes to DIR/plan.json: never over the plan or its scene.
+    let plan_path = a.out.join("plan.json");
+    let mut plan_out = Outputs::with_inputs([a.plan.as_path(), plan.scene_path.as_path()]);
+    if a.out.is_dir() {
+        // (A directory still to be created holds no input.)
+        plan_out.check("--out", &plan_path)?;
+    }
+    let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
     // Refuse before any work: a member of another plan or a corrupt one would be overwritten
     // or merged wrongly.
     for (m, s) in plan.members.iter().zip(&statuses) {
@@ -216,8 +218,6 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
     }
     let members = members_dir(&a.out);
     std::fs::create_dir_all(&members).map_err(|e| Error::io(&members, e))?;
-    let mut plan_out = Outputs::new();
-    let plan_path = a.out.join("plan.json");
     plan_out.write(&plan_path, |tmp| write_json(tmp, &plan_json(&plan)))?;
     plan_out.commit()?;
     let interrupt = super::progress::interrupt_flag();
@@ -226,11 +226,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         duration: None,
         interrupt: Some(interrupt.clone()),
         threads,
-        cache_dir: Some(
-            a.cache_dir
-                .clone()
-                .unwrap_or_else(super::run::default_cache_dir),
-        ),
+        cache_dir: Some(cache_dir),
     };
     let started = Instant::now();
     let (mut ran, mut skipped) = (Vec::new(), Vec::new());
@@ -447,6 +443,22 @@ const TRACK_COLUMNS: [&str; 10] = [
 
 pub fn merge(a: MergeArgs) -> Result<()> {
     let bad = |why: String| Error::invalid("DIR", a.dir.display(), &why);
+    // Outputs first, before any reading: never over the plan or a member's file.
+    let table = a.out.clone().unwrap_or_else(|| a.dir.join("merged.csv"));
+    let points_table = {
+        let stem = table
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        table.with_file_name(format!("{stem}_points.csv"))
+    };
+    let mut out = Outputs::with_inputs([
+        a.dir.join("plan.json").as_path(),
+        members_dir(&a.dir).as_path(),
+    ]);
+    let flag = if a.out.is_some() { "--out" } else { "DIR" };
+    out.check(flag, &table)?;
+    out.check(&format!("{flag} (points)"), &points_table)?;
     let plan = read_json(&a.dir.join("plan.json"))
         .map_err(|why| bad(format!("an ensemble directory with its plan.json ({why})")))?;
     let planned: Vec<&Value> = plan
@@ -589,17 +601,6 @@ pub fn merge(a: MergeArgs) -> Result<()> {
             row
         })
         .collect();
-    let table = a.out.clone().unwrap_or_else(|| a.dir.join("merged.csv"));
-    let points_table = {
-        let stem = table
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        table.with_file_name(format!("{stem}_points.csv"))
-    };
-    let mut out = Outputs::new();
-    out.check("--out", &table)?;
-    out.check("--out (points)", &points_table)?;
     let member_rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
     let member_header = member_header(&axes);
     let point_header = point_header(&point_axes, &numeric);

@@ -70,7 +70,7 @@ pub enum Command {
 /// Runs the parsed command; `m` holds the subcommand's matches (to tell given flags from
 /// defaults).
 pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
-    match command {
+    let done = match command {
         Command::Run(a) => run::run(a, m),
         Command::Impact(a) => single::impact(a, m),
         Command::Sweep(a) => single::sweep(a, m),
@@ -86,7 +86,9 @@ pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
         Command::MapError(a) => run::map_error(a),
         Command::Ensemble(a) => ensemble::ensemble(a),
         Command::Merge(a) => ensemble::merge(a),
-    }
+    };
+    // A failed write names the output, not only its temporary file.
+    done.map_err(leidenfrost::output::files::name_outputs)
 }
 
 /// A parser for a library enum from its names.

@@ -56,6 +56,28 @@ impl ShardArgs {
             .map_or(1, |s| s.count)
     }
 
+    /// The part files of `command` this invocation reads (with --parts and without --shard),
+    /// which its outputs must not overwrite.
+    pub fn inputs(&self, command: &str) -> Vec<PathBuf> {
+        let (None, Some(dir)) = (&self.shard, &self.parts) else {
+            return Vec::new();
+        };
+        let prefix = format!("{command}.part-");
+        std::fs::read_dir(dir)
+            .map(|entries| {
+                entries
+                    .flatten()
+                    .map(|e| e.path())
+                    .filter(|p| {
+                        p.file_name()
+                            .map(|n| n.to_string_lossy())
+                            .is_some_and(|n| n.starts_with(&prefix) && n.ends_with(".json"))
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
     /// Whether this invocation only writes a part.
     pub fn is_shard(&self) -> bool {
         self.shard.is_some()

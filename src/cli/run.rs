@@ -118,6 +118,19 @@ pub fn default_cache_dir() -> PathBuf {
     std::env::temp_dir().join("leidenfrost-cache")
 }
 
+/// The response maps' cache directory, `--cache-dir` (`given`) or [`default_cache_dir`],
+/// checked before the work: a directory, or one that can be created.
+pub fn cache_dir(given: Option<&std::path::Path>) -> Result<PathBuf> {
+    let dir = given.map_or_else(default_cache_dir, std::path::Path::to_path_buf);
+    let what = if given.is_some() {
+        "--cache-dir"
+    } else {
+        "the cache directory ($LEIDENFROST_CACHE, $XDG_CACHE_HOME/leidenfrost or ~/.cache/leidenfrost; or give --cache-dir)"
+    };
+    leidenfrost::output::files::check_directory(what, &dir)?;
+    Ok(dir)
+}
+
 pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     let sc = scene::load_scene(&a.scene)?;
     if a.tracks_format == TracksFormat::Native && a.video_tracks.is_none() {
@@ -197,8 +210,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     let mut recorder = match &rrd {
         Some(path) => {
             let radii = vec![sc.sphere.radius(); n];
-            let tmp = out.reserve(path);
-            let mut rec = Recorder::create(&tmp, &sc.plate, &radii, TRAIL_SECONDS)?;
+            let mut rec = Recorder::staged(&mut out, path, &sc.plate, &radii, TRAIL_SECONDS)?;
             if let Some(v) = &video {
                 rec.video_tracks(v)?;
             }
@@ -221,7 +233,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         duration: a.duration,
         interrupt: Some(super::progress::interrupt_flag()),
         threads,
-        cache_dir: Some(a.cache_dir.clone().unwrap_or_else(default_cache_dir)),
+        cache_dir: Some(cache_dir(a.cache_dir.as_deref())?),
     };
     // Tables are written as the run goes; the figure keeps only the last trail.
     let mut track_table = match (&tracks_path, a.tracks_format) {
@@ -368,7 +380,7 @@ pub fn map_error(a: MapErrorArgs) -> Result<()> {
         out.check("--out", p)?;
     }
     let spec = sc.map_spec();
-    let cache = a.cache_dir.clone().unwrap_or_else(default_cache_dir);
+    let cache = cache_dir(a.cache_dir.as_deref())?;
     let (maps, _) = MapSet::load(Some(&cache), &spec, &sc.map_masses())?;
     let points = maps.probe_points(&spec, a.speeds)?;
     let probes = maps.probe(&spec, &points)?;

@@ -219,7 +219,8 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
     if a.shard.is_shard() {
         refuse_given(m, &["out", "plot", "hertz_plot", "json"], SHARD_ONLY)?;
     }
-    let mut out = Outputs::new();
+    let parts = a.shard.inputs("sweep");
+    let mut out = Outputs::with_inputs(parts.iter().map(PathBuf::as_path));
     for (flag, p) in [
         ("--out", &a.out),
         ("--plot", &a.plot),
@@ -341,7 +342,8 @@ pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
     if a.shard.is_shard() {
         refuse_given(m, &["plot", "json"], SHARD_ONLY)?;
     }
-    let mut out = Outputs::new();
+    let parts = a.shard.inputs("calibrate-kappa");
+    let mut out = Outputs::with_inputs(parts.iter().map(PathBuf::as_path));
     if let Some(p) = &a.plot {
         out.check("--plot", p)?;
     }

@@ -154,7 +154,7 @@ fn stats_setup(
 
 pub fn tracks(a: TracksArgs) -> Result<()> {
     let start = Instant::now();
-    let mut out = Outputs::with_inputs(a.files.iter().map(PathBuf::as_path));
+    let mut out = Outputs::with_inputs(a.files.iter().chain(&a.scene).map(PathBuf::as_path));
     if let Some(p) = &a.plot {
         out.check("--plot", p)?;
     }
@@ -326,6 +326,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
     }
     let duration = a.duration.unwrap_or(sc.duration);
     check_range("--duration", duration, 1e-6, 1e5)?;
+    let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
     let frames = (duration * camera.fps).floor() as u64 + 1;
     let tmp = out.reserve(&a.out);
     let images = if mp4 {
@@ -364,13 +365,26 @@ pub fn render(a: RenderArgs) -> Result<()> {
         duration: Some(duration),
         interrupt: Some(super::progress::interrupt_flag()),
         threads: a.threads.unwrap_or(0),
-        cache_dir: Some(
-            a.cache_dir
-                .clone()
-                .unwrap_or_else(super::run::default_cache_dir),
-        ),
+        cache_dir: Some(cache_dir),
     };
     let summary = sim::run(&sc, &opts, &mut sampler)?;
+    if summary.interrupted {
+        // Outputs whole or absent: a video cut short is not kept (an MP4 has no place to say
+        // it is partial). Dropped, `out` removes the temporaries; the exit code is 128 + the
+        // signal.
+        eprintln!(
+            "render interrupted at t = {:.3} s of {duration} s: no output written",
+            summary.duration
+        );
+        if a.json {
+            print(
+                true,
+                json!({ "interrupted": true, "duration": summary.duration, "out": null }),
+                String::new,
+            );
+        }
+        return Ok(());
+    }
     use leidenfrost::output::camera::FrameSink;
     sampler.sink.finish()?;
     let written = sampler.sink.frames;
@@ -489,11 +503,7 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         fidelity: a.fidelity,
         interrupt: None,
         threads: 0,
-        cache_dir: Some(
-            a.cache_dir
-                .clone()
-                .unwrap_or_else(super::run::default_cache_dir),
-        ),
+        cache_dir: Some(super::run::cache_dir(a.cache_dir.as_deref())?),
         duration: None,
     };
     let fit = calibrate::calibrate_kicks(&sc, &video, &search, &opts, &stats)?;

@@ -21,21 +21,32 @@
 //! - `plots/gap/{id}` [μm] and `plots/pressure/{id}` [kPa]: chain detail of the traced spheres.
 //!
 //! The default blueprint (3-D view, top-down view with trails, plots) travels in the same file.
-//! The file is written to a temporary path beside the target (named as [`crate::files`] names
-//! its temporary files) and renamed in [`Recorder::finish`], so a file at the target path is
-//! always complete; a recorder dropped without `finish` removes its temporary file. A
-//! [`Recorder`] is a world [`Observer`]: it records the run it observes.
+//! The stream is encoded into a file this module owns and checks ([`CheckedSink`]): the first
+//! write error (a full disk) is kept, ends the recording at its next block of frames, and is
+//! returned by [`Recorder::finish`], which writes the footer, flushes and checks before the
+//! file is renamed into place. [`Recorder::create`] writes to a temporary path beside the target
+//! (named as [`crate::files`] names its temporary files) and renames it in `finish`;
+//! [`Recorder::staged`] writes to the temporary file of an [`Outputs`] target, renamed with the
+//! command's other outputs. Either way a file at the target path is always complete, and a
+//! recorder dropped without `finish` removes its file. A [`Recorder`] is a world [`Observer`]:
+//! it records the run it observes.
 
+use crate::files::Outputs;
 use leidenfrost_model::error::{Error, Result, check_range};
 use leidenfrost_world::plate::Plate;
 use leidenfrost_world::sim::{ChainSample, ImpactRow, Observer};
+use rerun::external::re_log_encoding::{CrateVersion, Encoder, EncodingOptions};
+use rerun::log::LogMsg;
+use rerun::sink::{LogSink, SinkFlushError};
 use rerun::{
     Boxes3D, Color, FillMode, LineStrips2D, LineStrips3D, Points2D, Points3D, Radius,
     RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, SeriesPoints, TimeColumn,
     ViewCoordinates,
 };
 use std::collections::BTreeSet;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 pub mod inspect;
 
@@ -82,14 +93,61 @@ const FRAME_BLOCK_POINTS: usize = 200_000;
 /// Impacts buffered before they are sent as one chunk.
 const IMPACT_BATCH: usize = 4096;
 
+/// The encoder of a recording's file and the first error writing it, shared by the stream's
+/// sink and the [`Recorder`].
+#[derive(Default)]
+struct Encoded {
+    /// `None` once closed.
+    encoder: Option<Encoder<BufWriter<std::fs::File>>>,
+    /// The first write or encoding error; nothing more is written after it.
+    error: Option<String>,
+}
+
+fn lock(shared: &Mutex<Encoded>) -> MutexGuard<'_, Encoded> {
+    shared.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// A file sink whose write errors are kept and reported (rerun's own file sink logs them and
+/// goes on): every message is encoded into the file as rerun's file sink encodes it (the same
+/// header, compression and footer), on the stream's forwarding thread.
+struct CheckedSink(Arc<Mutex<Encoded>>);
+
+impl LogSink for CheckedSink {
+    fn send(&self, msg: LogMsg) {
+        let mut g = lock(&self.0);
+        if g.error.is_some() {
+            return;
+        }
+        if let Some(Err(e)) = g.encoder.as_mut().map(|enc| enc.append(&msg)) {
+            g.error = Some(e.to_string());
+        }
+    }
+
+    fn flush_blocking(
+        &self,
+        _timeout: std::time::Duration,
+    ) -> std::result::Result<(), SinkFlushError> {
+        let mut g = lock(&self.0);
+        if let Some(Err(e)) = g.encoder.as_mut().map(|enc| enc.flush_blocking()) {
+            g.error.get_or_insert(e.to_string());
+        }
+        match &g.error {
+            Some(e) => Err(SinkFlushError::failed(e.clone())),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Records a run to an `.rrd` file; see the module docs for what goes where.
 pub struct Recorder {
     /// The open stream; `None` once finished.
     stream: Option<RecordingStream>,
+    /// The encoder behind the stream and its first error.
+    encoded: Arc<Mutex<Encoded>>,
     /// The file being written.
     temporary: PathBuf,
-    /// Where the file goes once complete.
-    path: PathBuf,
+    /// Where the file is renamed once complete (`None`: an [`Outputs`] renames it).
+    path: Option<PathBuf>,
     /// Sphere radii [m].
     radii: Vec<f64>,
     /// How long a trail reaches back [s].
@@ -159,6 +217,40 @@ impl Recorder {
         radii: &[f64],
         trail_seconds: f64,
     ) -> Result<Recorder> {
+        if path.file_name().is_none() {
+            return Err(Error::invalid(
+                "recording path",
+                path.display(),
+                "a file path",
+            ));
+        }
+        Self::open(
+            Target::Beside(path.to_path_buf()),
+            plate,
+            radii,
+            trail_seconds,
+        )
+    }
+
+    /// As [`Recorder::create`], for the output `path` of `out` (checked there): written into
+    /// its temporary file, which `out` renames with the command's other outputs (after
+    /// [`Recorder::finish`] has closed and checked it) or removes.
+    pub fn staged(
+        out: &mut Outputs,
+        path: &Path,
+        plate: &Plate,
+        radii: &[f64],
+        trail_seconds: f64,
+    ) -> Result<Recorder> {
+        Self::open(Target::Staged(out, path), plate, radii, trail_seconds)
+    }
+
+    fn open(
+        target: Target<'_>,
+        plate: &Plate,
+        radii: &[f64],
+        trail_seconds: f64,
+    ) -> Result<Recorder> {
         check_range("plate radius", plate.radius, 1e-6, 1e3)?;
         check_range("rim height", plate.rim_height, 0.0, 1e3)?;
         if let Some(rc) = plate.curvature_radius()
@@ -174,23 +266,18 @@ impl Recorder {
             check_range("sphere radius", *r, 1e-9, 1e3)?;
         }
         check_range("trail seconds", trail_seconds, 0.0, 1e6)?;
-        if path.file_name().is_none() {
-            return Err(Error::invalid(
-                "recording path",
-                path.display(),
-                "a file path",
-            ));
-        }
-        let temporary = crate::files::temporary_path(path);
-
-        let stream = RecordingStreamBuilder::new("leidenfrost")
-            .enabled(true)
-            .save(&temporary)
-            .map_err(|e| rerun_error(&temporary, e))?;
-        let recorder = Recorder {
-            stream: Some(stream),
+        let (temporary, path) = match target {
+            Target::Beside(path) => (crate::files::temporary_path(&path), Some(path)),
+            Target::Staged(out, path) => (out.reserve(path), None),
+        };
+        let file = std::fs::File::create(&temporary).map_err(|e| Error::io(&temporary, e))?;
+        let encoded = Arc::new(Mutex::new(Encoded::default()));
+        // From here on, dropping the recorder removes the file.
+        let mut recorder = Recorder {
+            stream: None,
+            encoded: encoded.clone(),
             temporary,
-            path: path.to_path_buf(),
+            path,
             radii: radii.to_vec(),
             trail_seconds,
             frame_times: Vec::new(),
@@ -200,6 +287,21 @@ impl Recorder {
             impacts: Vec::new(),
             traced: BTreeSet::new(),
         };
+        // What rerun's file sink writes: the local version's header, compressed messages.
+        let encoder = Encoder::new_eager(
+            CrateVersion::LOCAL,
+            EncodingOptions::PROTOBUF_COMPRESSED,
+            BufWriter::with_capacity(1 << 20, file),
+        )
+        .map_err(|e| rerun_error(&recorder.temporary, e))?;
+        lock(&encoded).encoder = Some(encoder);
+        let sinks: Vec<Box<dyn LogSink>> = vec![Box::new(CheckedSink(encoded))];
+        recorder.stream = Some(
+            RecordingStreamBuilder::new("leidenfrost")
+                .enabled(true)
+                .set_sinks(sinks)
+                .map_err(|e| rerun_error(&recorder.temporary, e))?,
+        );
         recorder.log_statics(plate)?;
         let radii = recorder.radii.clone();
         recorder.log_radii(0.0, &radii)?;
@@ -354,8 +456,18 @@ impl Recorder {
         Ok(())
     }
 
+    /// The first error writing the file, if there was one (a full disk): the recording ends
+    /// there.
+    fn written(&self) -> Result<()> {
+        match &lock(&self.encoded).error {
+            Some(e) => Err(rerun_error(&self.temporary, e)),
+            None => Ok(()),
+        }
+    }
+
     /// Sends the buffered frames, one chunk per entity.
     fn send_frames(&mut self) -> Result<()> {
+        self.written()?;
         if self.frame_times.is_empty() {
             return Ok(());
         }
@@ -492,6 +604,7 @@ impl Recorder {
 
     /// Sends the buffered impacts as one chunk.
     fn send_impacts(&mut self) -> Result<()> {
+        self.written()?;
         if self.impacts.is_empty() {
             return Ok(());
         }
@@ -576,22 +689,50 @@ impl Recorder {
         .map_err(|e| rerun_error(&self.temporary, e))
     }
 
-    /// Flushes and closes the recording and moves it to its path; the file is complete
-    /// afterwards.
+    /// Flushes and closes the recording: every message written, the footer too, the file
+    /// flushed, each write checked; then moves it to its path ([`Recorder::create`]) or leaves
+    /// it to its [`Outputs`] ([`Recorder::staged`]). The file is complete afterwards; on an
+    /// error it is removed.
     pub fn finish(mut self) -> Result<()> {
         self.send_frames()?;
         self.send_impacts()?;
         let stream = self.stream.take().expect("the stream is open until finish");
         let flushed = stream.flush_blocking();
-        // Dropping the sink writes the footer; dropping the last handle joins the writer.
-        stream.finalize_deferred_sinks();
+        // Dropping the last handle sends what is left to the sink and joins its threads.
         drop(stream);
-        if let Err(e) = flushed {
-            // Drop removes the temporary file.
-            return Err(rerun_error(&self.temporary, e));
+        flushed.map_err(|e| rerun_error(&self.temporary, e))?;
+        let closed = {
+            let mut g = lock(&self.encoded);
+            match (g.error.take(), g.encoder.take()) {
+                (Some(e), _) => Err(e),
+                (None, None) => Err("the recording was closed twice".to_string()),
+                (None, Some(mut enc)) => enc
+                    .finish()
+                    .and_then(|()| enc.into_inner())
+                    .map_err(|e| e.to_string())
+                    .and_then(|w| w.into_inner().map_err(|e| e.error().to_string()))
+                    .and_then(|mut f| f.flush().map_err(|e| e.to_string())),
+            }
+        };
+        // Drop removes the file.
+        closed.map_err(|e| rerun_error(&self.temporary, e))?;
+        match self.path.take() {
+            Some(path) => std::fs::rename(&self.temporary, &path).map_err(|e| Error::io(&path, e)),
+            None => {
+                // Renamed by its `Outputs` at the commit: not removed now.
+                self.temporary = PathBuf::new();
+                Ok(())
+            }
         }
-        std::fs::rename(&self.temporary, &self.path).map_err(|e| Error::io(&self.path, e))
     }
+}
+
+/// Where a recorder's file goes.
+enum Target<'a> {
+    /// A temporary file beside this path, renamed to it by [`Recorder::finish`].
+    Beside(PathBuf),
+    /// The temporary file of this output of an [`Outputs`].
+    Staged(&'a mut Outputs, &'a Path),
 }
 
 /// The recorder as a world observer: frames at every track sample, impacts, chain traces.
@@ -615,13 +756,12 @@ impl Observer for Recorder {
 
 impl Drop for Recorder {
     /// Without [`Recorder::finish`] (an error or a panic), closes the stream and removes the
-    /// temporary file, so no partial recording is left behind.
+    /// file, so no partial recording is left behind.
     fn drop(&mut self) {
-        if let Some(stream) = self.stream.take() {
-            stream.finalize_deferred_sinks();
-            drop(stream);
-        }
-        if self.temporary.exists() {
+        drop(self.stream.take());
+        // Closed without its footer: the file goes.
+        drop(lock(&self.encoded).encoder.take().map(Encoder::into_inner));
+        if !self.temporary.as_os_str().is_empty() && self.temporary.exists() {
             let _ = std::fs::remove_file(&self.temporary);
         }
     }
