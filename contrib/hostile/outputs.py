@@ -11,7 +11,8 @@ Class 9: output paths under a file, names of 245-256 bytes, cache directories th
 
 Each case runs in its own temporary directory. Prints one table row per class: cases, clean
 refusals (exit 2 naming the culprit), correct results, silent acceptances, wrong exit codes,
-panics/aborts (exit 101/134 or a signal not sent), leftover or clobbered files.
+panics/aborts (exit 101/134, a signal not sent, or a hang: no exit within the timeout),
+leftover or clobbered files.
 """
 
 import hashlib
@@ -155,9 +156,9 @@ def class1():
         shutil.copy(os.path.join(base, "t.csv"), os.path.join(base, "t2.csv"))
         write(base, "c.csv", "t_in,t_out\n0,0.01\n0.2,0.21\n0.4,0.41\n")
         os.makedirs(os.path.join(base, "parts"))
-        code, err = run(SWEEP + ["--shard", "0/2", "--parts", "parts"], base)
-        if code != 0 or not os.path.exists(os.path.join(base, "parts/sweep.part-0-of-2.json")):
-            write(base, "parts/sweep.part-0-of-2.json", "{}")
+        # One complete split (a single shard): the reading run would succeed.
+        code, err = run(SWEEP + ["--shard", "0/1", "--parts", "parts"], base)
+        assert code == 0, err
         os.link(os.path.join(base, "one.toml"), os.path.join(base, "hard.toml"))
         os.symlink("one.toml", os.path.join(base, "sym.toml"))
         os.makedirs(os.path.join(base, "sub"))
@@ -200,13 +201,13 @@ def class1():
              ["analyze", "--contacts", "c.csv", "--trajectory", "c.csv"], "--trajectory"),
             ("sweep --parts P --out P/part", SWEEP + [
                                               "--parts", "parts", "--out",
-                                              "parts/sweep.part-0-of-2.json"], "--out"),
+                                              "parts/sweep.part-0-of-1.json"], "--out"),
             ("sweep --parts P --plot P/part", SWEEP + [
                                                "--parts", "parts", "--plot",
-                                               "parts/sweep.part-0-of-2.json"], "--plot"),
+                                               "parts/sweep.part-0-of-1.json"], "--plot"),
             ("sweep --parts P --hertz-plot P/part",
              SWEEP + ["--parts", "parts",
-              "--hertz-plot", "parts/sweep.part-0-of-2.json"], "--hertz-plot"),
+              "--hertz-plot", "parts/sweep.part-0-of-1.json"], "--hertz-plot"),
         ] + ens_cases
         os.link(os.path.join(base, "t.csv"), os.path.join(base, "thard.csv"))
         cases[7] = ("tracks T --plot hardlink(T)", ["tracks", "t.csv", "--plot", "thard.csv"],
@@ -240,7 +241,7 @@ def class1():
              {"s/plan.json": ONE, "p/plan.toml": 'scene = "../s/plan.json"\nreplicates = 1\n'},
              ["ensemble", "p/plan.toml", "--out", "s"]),
             ("ensemble symlink DIR/plan.json -> plan --out DIR",
-             {"p.toml": 'scene = "one.toml"\nreplicates = 1\n', "e/keep": "x"},
+             {"p.toml": 'scene = "one.toml"\nreplicates = 1\n', "e/one.toml": ONE},
              ["ensemble", "e/plan.json", "--out", "e"]),
         ]:
             work = tempfile.mkdtemp(prefix="lf-c1e-")
@@ -325,9 +326,12 @@ def class9():
             new = [k for k in after if k not in before]
             changed = [k for k in before if after.get(k) != before[k]]
             judge_refusal(t, name, code, err, culprit, changed + new)
-            for k in new:
+            for k in sorted(new):
                 p = os.path.join(base, k.rstrip("/"))
-                shutil.rmtree(p, ignore_errors=True) if os.path.isdir(p) else os.remove(p)
+                if os.path.isdir(p):
+                    shutil.rmtree(p, ignore_errors=True)
+                elif os.path.lexists(p):
+                    os.remove(p)
         # Long names: legal up to 255 bytes.
         for n in [245, 248, 250, 252, 254, 255]:
             for flag, ext, cmd in [("--tracks", ".csv", ["run", "one.toml"]),
@@ -511,11 +515,11 @@ def class4():
 
 def judge_full(t, name, args, cwd, fs, target):
     """Right answer: exit 1 naming target, nothing under a final name, no temporary."""
-    code, err = run(args, cwd)
+    code, err = run(args, cwd, timeout=60)
     left = [f for f in os.listdir(fs.d) if f != "filler"]
     t.add("cases")
     if is_panic(code):
-        t.add("panic", f"{name}: exit {code}")
+        t.add("panic", f"{name}: exit {code} {err if code is None else ''}")
     elif code == 1 and target in err:
         t.add("correct")
     elif code == 0:
@@ -533,6 +537,8 @@ def main():
         print(__doc__)
         sys.exit(2)
     BIN = os.path.abspath(sys.argv[1])
+    # A SIGTERM still runs the `finally` blocks (unmounting the tmpfs).
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     only = sys.argv[3] if len(sys.argv) > 3 and sys.argv[2] == "--only" else None
     os.environ.setdefault("LEIDENFROST_CACHE", tempfile.mkdtemp(prefix="lf-cache-"))
     rows = []

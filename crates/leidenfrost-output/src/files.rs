@@ -326,10 +326,10 @@ impl Outputs {
                     // Links to directories are not followed: the walk stays inside `path`.
                     let top = p == path;
                     let linked = std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_symlink());
-                    if top || !linked {
-                        if let Ok(entries) = std::fs::read_dir(&full) {
-                            pending.extend(entries.flatten().map(|e| e.path()));
-                        }
+                    if (top || !linked)
+                        && let Ok(entries) = std::fs::read_dir(&full)
+                    {
+                        pending.extend(entries.flatten().map(|e| e.path()));
                     }
                 }
                 meta => self.inputs.push(Input {
