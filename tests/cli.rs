@@ -203,13 +203,14 @@ fn errors_name_the_flag_and_print_counts_as_integers() {
 
 #[test]
 fn a_failure_while_writing_exits_1_and_leaves_no_file() {
-    // The trace is written (to its temporary file), then the figure's temporary name is too
-    // long for the file system: the write fails at run time, and neither output appears.
+    // The trace is written (to its temporary file), then the figure cannot be encoded (an
+    // extension the image writer does not know; a long name no longer fails: any legal name
+    // works): the write fails at run time, and neither output appears.
     let dir = temp("write-failure");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let trace = dir.join("trace.csv");
-    let plot = dir.join(format!("{}.png", "p".repeat(240)));
+    let plot = dir.join("plot.toml");
     let out = run(&[
         "impact",
         "--trace",
