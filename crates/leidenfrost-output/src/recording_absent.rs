@@ -33,6 +33,17 @@ impl Recorder {
         Err(Error::invalid("--rrd", path.display(), ABSENT))
     }
 
+    /// Always an error: this build has no recording.
+    pub fn staged(
+        _out: &mut crate::files::Outputs,
+        path: &Path,
+        plate: &Plate,
+        radii: &[f64],
+        trail_seconds: f64,
+    ) -> Result<Recorder> {
+        Self::create(path, plate, radii, trail_seconds)
+    }
+
     /// Unreachable: no recorder exists.
     pub fn video_tracks(
         &mut self,
