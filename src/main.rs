@@ -7,12 +7,12 @@
 
 mod cli;
 
-use clap::{CommandFactory, FromArgMatches};
+use clap::FromArgMatches;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     cli::progress::install_signals();
-    let matches = cli::Cli::command().get_matches();
+    let matches = cli::command().get_matches();
     let parsed = match cli::Cli::from_arg_matches(&matches) {
         Ok(c) => c,
         Err(e) => e.exit(),

@@ -223,7 +223,12 @@ fn check_extreme(label: &str, cfg: &ImpactConfig, expect: Expect) {
                 r.rebound_height
             );
         }
-        (Err(Error::InvalidParameter { field, value, .. }), Expect::Invalid(name)) => {
+        (
+            Err(Error::InvalidKey {
+                key: field, value, ..
+            }),
+            Expect::Invalid(name),
+        ) => {
             assert_eq!(field, name, "{label}: refused {field} = {value}");
             assert!(!value.contains("NaN"), "{label}: {value}");
         }

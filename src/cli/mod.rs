@@ -11,7 +11,7 @@ mod tracks;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::parser::ValueSource;
-use clap::{ArgMatches, Args, Parser, Subcommand};
+use clap::{ArgMatches, Args, CommandFactory, Parser, Subcommand};
 use leidenfrost::chain::{ChainParams, DEFAULT_ACCURACY, Numerics, StepPolicy, Stepper};
 use leidenfrost::error::{Error, Result};
 use leidenfrost::material::{ContactArea, Sphere};
@@ -68,9 +68,11 @@ pub enum Command {
 }
 
 /// Runs the parsed command; `m` holds the subcommand's matches (to tell given flags from
-/// defaults).
+/// defaults). This is the one boundary where a library parameter's key becomes the command's
+/// flag (see [`name_flags`]).
 pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
-    match command {
+    let (name, aliases) = command.flag_aliases();
+    let result = match command {
         Command::Run(a) => run::run(a, m),
         Command::Impact(a) => single::impact(a, m),
         Command::Sweep(a) => single::sweep(a, m),
@@ -86,7 +88,87 @@ pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
         Command::MapError(a) => run::map_error(a),
         Command::Ensemble(a) => ensemble::ensemble(a),
         Command::Merge(a) => ensemble::merge(a),
+    };
+    result.map_err(|e| {
+        let cmd = Cli::command();
+        match cmd.find_subcommand(name) {
+            Some(sub) => name_flags(e, sub, aliases),
+            None => e,
+        }
+    })
+}
+
+impl Command {
+    /// The subcommand's name, and the library keys it takes under another flag's name.
+    fn flag_aliases(&self) -> (&'static str, &'static [(&'static str, &'static str)]) {
+        match self {
+            Command::Run(_) => ("run", &[]),
+            Command::Impact(_) => ("impact", &[]),
+            Command::Sweep(_) => ("sweep", &[]),
+            Command::CalibrateKappa(_) => ("calibrate-kappa", &[]),
+            // Each N of --ns is checked as the chain's `n` (--n itself is refused).
+            Command::Converge(_) => ("converge", &[("n", "--ns")]),
+            Command::Tradeoff(_) => ("tradeoff", &[]),
+            Command::Bounce(_) => ("bounce", &[]),
+            Command::Analyze(_) => ("analyze", &[]),
+            Command::CalibrateAlpha(_) => ("calibrate-alpha", &[]),
+            Command::Tracks(_) => ("tracks", &[]),
+            Command::Render(_) => ("render", &[]),
+            Command::CalibrateKicks(_) => ("calibrate-kicks", &[]),
+            Command::MapError(_) => ("map-error", &[]),
+            Command::Ensemble(_) => ("ensemble", &[]),
+            Command::Merge(_) => ("merge", &[]),
+        }
     }
+}
+
+/// A library parameter's key ([`Error::InvalidKey`]) named as the flag `cmd` takes it by:
+/// an alias of `aliases` (key, flag), else `--key` (`_` written `-`) if `cmd` has that flag;
+/// a key that is no flag of the command (a scene's value, an internal check) keeps its name.
+pub fn name_flags(e: Error, cmd: &clap::Command, aliases: &[(&str, &str)]) -> Error {
+    e.named_key(|key| {
+        if let Some((_, flag)) = aliases.iter().find(|(k, _)| *k == key) {
+            return flag.to_string();
+        }
+        let long = key.replace('_', "-");
+        if cmd
+            .get_arguments()
+            .any(|a| a.get_long() == Some(long.as_str()))
+        {
+            format!("--{long}")
+        } else {
+            key.to_string()
+        }
+    })
+}
+
+/// The command line as parsed: a numeric flag's value (or a list's, `--ns -1,2`) may start
+/// with a hyphen, so `--duration -1` or `--from -1e-3` reaches its range check (and is refused
+/// naming the flag) instead of being taken for a flag.
+pub fn command() -> clap::Command {
+    use clap::builder::ValueParser;
+    use clap::value_parser;
+    let numeric: Vec<_> = [
+        ValueParser::from(value_parser!(f64)),
+        ValueParser::from(value_parser!(usize)),
+        ValueParser::from(value_parser!(u64)),
+        ValueParser::from(value_parser!(u32)),
+        ValueParser::from(value_parser!(i64)),
+    ]
+    .iter()
+    .map(ValueParser::type_id)
+    .collect();
+    Cli::command().mut_subcommands(|s| {
+        s.mut_args(|a| {
+            let takes_numbers = a.get_value_delimiter().is_some()
+                || numeric.contains(&a.get_value_parser().type_id());
+            if takes_numbers {
+                a.allow_hyphen_values(true)
+            } else {
+                a
+            }
+        })
+    })
 }
 
 /// A parser for a library enum from its names.
@@ -238,18 +320,10 @@ pub fn refuse_given(m: &ArgMatches, ids: &[&str], why: &str) -> Result<()> {
     }
 }
 
-/// A library error's parameter named as its flag (`dt` -> `--dt`).
+/// An unstable step of a command's numerics named as `--dt` (parameter keys are named at the
+/// boundary, [`dispatch`]).
 pub fn flag_named(e: Error) -> Error {
     match e {
-        Error::InvalidParameter {
-            field,
-            value,
-            range,
-        } if !field.starts_with('-') && !field.contains(' ') => Error::InvalidParameter {
-            field: format!("--{}", field.replace('_', "-")),
-            value,
-            range,
-        },
         e @ Error::UnstableStep { .. } => e.with_step_field("--dt"),
         other => other,
     }

@@ -354,14 +354,16 @@ pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
         heights: a.heights,
         ..KappaPlan::default()
     };
-    let kappas = plan.kappa_grid().map_err(flag_named)?;
-    let heights = plan.height_grid().map_err(flag_named)?;
-    let runs = studies::kappa_runs(&params, &kappas, &heights);
+    // The work is bounded and estimated from the counts before any grid is built.
+    let impacts = plan.impacts()?;
     super::confirm(
         "--kappas x --heights",
-        leidenfrost::world::cost::impacts(runs.len() / a.shard.share()),
+        leidenfrost::world::cost::impacts(impacts / a.shard.share()),
         a.yes,
     )?;
+    let kappas = plan.kappa_grid()?;
+    let heights = plan.height_grid()?;
+    let runs = studies::kappa_runs(&params, &kappas, &heights);
     let Some(results) = a
         .shard
         .execute("calibrate-kappa", &num, &runs)

@@ -105,7 +105,7 @@ pub struct TracksArgs {
     fps: Option<f64>,
     /// The pixel (column,row) of the plate's centre in trackpy files (default 0,0; `render`
     /// and `run --tracks-format trackpy` put it at the image centre, e.g. 511.5,511.5).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     origin_px: Option<Pair>,
     /// The scene the tracks come from: its plate bounds g(r)'s edge correction and the wall
     /// time, its sphere sets the diameter. Left out: the data's bounding box, no wall.
@@ -114,8 +114,8 @@ pub struct TracksArgs {
     /// Sphere diameter [m] (contacts, wall, g(r) scale); default the scene's or the paper's.
     #[arg(long)]
     diameter: Option<f64>,
-    /// Longest lag of the MSD and VACF [frames] (default half the longest track; trackpy's
-    /// emsd default is 100).
+    /// Longest lag of the MSD and VACF [frames], at least 1 (default half the longest track;
+    /// trackpy's emsd default is 100); at most 5e7 MSD values (lags summed over particles).
     #[arg(long)]
     max_lag: Option<usize>,
     /// Subtract the drift first (trackpy's compute_drift).
@@ -124,7 +124,7 @@ pub struct TracksArgs {
     /// Largest distance of g(r) [m] (default 5 diameters).
     #[arg(long)]
     pair_cutoff: Option<f64>,
-    /// Bin width of g(r) [m] (default a tenth of a diameter).
+    /// Bin width of g(r) [m] (default a tenth of a diameter), at least --pair-cutoff / 1e5.
     #[arg(long)]
     pair_bin: Option<f64>,
     /// Draw the statistics of every file overlaid (MSD, VACF, speeds, g(r)) to this PNG.
@@ -149,6 +149,7 @@ fn stats_setup(
     let arena = sc.as_ref().map_or(Arena::BoundingBox, arena_of);
     let mut opts = StatsOptions::new(d, arena);
     opts.max_lag = max_lag;
+    opts.validate()?;
     Ok((opts, sc))
 }
 
@@ -167,6 +168,9 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
         fps: a.fps,
         origin_px: a.origin_px.map_or((0.0, 0.0), |p| (p.0, p.1)),
     };
+    // Every flag is checked before any file is read.
+    opts.validate()?;
+    units.validate()?;
     let mut sets: Vec<(String, Format, TrackStats)> = Vec::new();
     for f in &a.files {
         let name = f.display().to_string();
@@ -434,10 +438,10 @@ pub struct CalibrateKicksArgs {
     #[arg(long, default_value_t = KickSearch::default().seed)]
     seed: u64,
     /// Range of kicks.fraction searched, as min,max.
-    #[arg(long, default_value_t = Pair(KickSearch::default().fraction_range[0], KickSearch::default().fraction_range[1]))]
+    #[arg(long, allow_hyphen_values = true, default_value_t = Pair(KickSearch::default().fraction_range[0], KickSearch::default().fraction_range[1]))]
     fraction_range: Pair,
     /// Range of kicks.retention searched, as min,max.
-    #[arg(long, default_value_t = Pair(KickSearch::default().retention_range[0], KickSearch::default().retention_range[1]))]
+    #[arg(long, allow_hyphen_values = true, default_value_t = Pair(KickSearch::default().retention_range[0], KickSearch::default().retention_range[1]))]
     retention_range: Pair,
     /// Longest lag of the MSD [frames] (default half the longest track).
     #[arg(long)]
@@ -468,14 +472,10 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         fps: a.fps,
         origin_px: (0.0, 0.0),
     };
-    let (video_tracks, _): (Tracks, Format) = read_tracks(&a.video_tracks, &units)?;
+    // Every flag is checked before the video's tracks are read.
+    units.validate()?;
     let (mut stats, _) = stats_setup(None, Some(sc.sphere.diameter), a.max_lag)?;
-    stats.arena = Arena::BoundingBox;
-    let name = a.video_tracks.display().to_string();
-    let video = video_tracks.stats(&stats, &name)?;
-    // The same longest lag for the simulations as for the video.
-    stats.max_lag = Some(video.msd.max_lag);
-    let search = KickSearch {
+    let mut search = KickSearch {
         fraction_range: [a.fraction_range.0, a.fraction_range.1],
         retention_range: [a.retention_range.0, a.retention_range.1],
         grid: a.grid,
@@ -483,8 +483,16 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         duration: a.duration,
         seed: a.seed,
         repeats: a.repeats,
-        fps: 1.0 / video_tracks.frame_interval,
+        fps: KickSearch::default().fps,
     };
+    search.validate()?;
+    let (video_tracks, _): (Tracks, Format) = read_tracks(&a.video_tracks, &units)?;
+    stats.arena = Arena::BoundingBox;
+    let name = a.video_tracks.display().to_string();
+    let video = video_tracks.stats(&stats, &name)?;
+    // The same longest lag for the simulations as for the video.
+    stats.max_lag = Some(video.msd.max_lag);
+    search.fps = 1.0 / video_tracks.frame_interval;
     let opts = RunOptions {
         fidelity: a.fidelity,
         interrupt: None,

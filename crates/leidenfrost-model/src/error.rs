@@ -22,6 +22,18 @@ pub enum Error {
         /// The accepted range, in words.
         range: String,
     },
+    /// A library parameter outside its range, named by its key (`n`, `pair_bin`, `grid`): the
+    /// front end names it as its user gave it (the command line as its flag, a scene as its key
+    /// and line). Printed as [`Error::InvalidParameter`] is (bad input).
+    #[error("invalid {key} = {value}: accepted range is {range}")]
+    InvalidKey {
+        /// The parameter's key in the library (its flag without `--`, `_` for `-`).
+        key: String,
+        /// The value given, as text.
+        value: String,
+        /// The accepted range, in words.
+        range: String,
+    },
     /// A time step the user gave that is beyond the stepper's stability limit (bad input).
     #[error(
         "time step {field} = {dt:.3e} s is beyond the {stepper} stepper's stability limit of \
@@ -86,6 +98,28 @@ impl Error {
         }
     }
 
+    /// Convenience constructor for [`Error::InvalidKey`].
+    pub fn key(key: &str, value: impl ToString, range: &str) -> Self {
+        Error::InvalidKey {
+            key: key.to_string(),
+            value: value.to_string(),
+            range: range.to_string(),
+        }
+    }
+
+    /// The same error with a parameter's key named by `name(key)` (e.g. its flag), as an
+    /// [`Error::InvalidParameter`]; other errors are returned unchanged.
+    pub fn named_key(self, name: impl FnOnce(&str) -> String) -> Self {
+        match self {
+            Error::InvalidKey { key, value, range } => Error::InvalidParameter {
+                field: name(&key),
+                value,
+                range,
+            },
+            other => other,
+        }
+    }
+
     /// An input file that cannot be read.
     pub fn input(path: impl AsRef<std::path::Path>, source: std::io::Error) -> Self {
         Error::Input {
@@ -115,7 +149,10 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            Error::InvalidParameter { .. } | Error::UnstableStep { .. } | Error::Input { .. }
+            Error::InvalidParameter { .. }
+                | Error::InvalidKey { .. }
+                | Error::UnstableStep { .. }
+                | Error::Input { .. }
         )
     }
 
@@ -141,22 +178,23 @@ impl Error {
     }
 }
 
-/// Checks that `value` is finite and inside `[lo, hi]`; names `field` otherwise.
-pub fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
+/// Checks that `value` is finite and inside `[lo, hi]`; names the parameter `key` otherwise
+/// (an [`Error::InvalidKey`]: the front end names it as its user gave it).
+pub fn check_range(key: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
-        Err(Error::invalid(field, value, &format!("[{lo:e}, {hi:e}]")))
+        Err(Error::key(key, value, &format!("[{lo:e}, {hi:e}]")))
     }
 }
 
-/// Checks that the count `value` lies in `[lo, hi]`; names `field` otherwise, with the range
-/// written as integers.
-pub fn check_count(field: &str, value: u64, lo: u64, hi: u64) -> Result<()> {
+/// Checks that the count `value` lies in `[lo, hi]`; names the parameter `key` otherwise
+/// (an [`Error::InvalidKey`]), with the range written as integers.
+pub fn check_count(key: &str, value: u64, lo: u64, hi: u64) -> Result<()> {
     if (lo..=hi).contains(&value) {
         Ok(())
     } else {
-        Err(Error::invalid(field, value, &format!("[{lo}, {hi}]")))
+        Err(Error::key(key, value, &format!("[{lo}, {hi}]")))
     }
 }
 

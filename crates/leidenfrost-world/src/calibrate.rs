@@ -93,6 +93,25 @@ pub struct KickFit {
     pub grid: Vec<Evaluation>,
 }
 
+impl KickSearch {
+    /// Checks the search's ranges and counts, each named by its key (`fraction_range`,
+    /// `retention_range`, `grid`, `iterations`, `repeats`, `duration`); the frame rate, taken
+    /// from the video, is checked by [`calibrate_kicks`].
+    pub fn validate(&self) -> Result<()> {
+        let [f0, f1] = self.fraction_range;
+        let [r0, r1] = self.retention_range;
+        check_range("fraction_range", f0, 0.0, 10.0)?;
+        check_range("fraction_range", f1, f0, 10.0)?;
+        check_range("retention_range", r0, 0.0, 1.0)?;
+        check_range("retention_range", r1, r0, 1.0)?;
+        check_count("grid", self.grid as u64, 2, 100)?;
+        check_count("iterations", self.iterations as u64, 0, 10_000)?;
+        check_count("repeats", self.repeats as u64, 0, 100)?;
+        check_range("duration", self.duration, 0.1, 1e5)?;
+        Ok(())
+    }
+}
+
 /// The statistics of `scene` run for `duration` [s] with `kicks` and `seed`, sampled at `fps`.
 pub fn simulated_stats(
     scene: &Scene,
@@ -126,14 +145,7 @@ pub fn calibrate_kicks(
 ) -> Result<KickFit> {
     let [f0, f1] = search.fraction_range;
     let [r0, r1] = search.retention_range;
-    check_range("fraction range", f0, 0.0, 10.0)?;
-    check_range("fraction range", f1, f0, 10.0)?;
-    check_range("retention range", r0, 0.0, 1.0)?;
-    check_range("retention range", r1, r0, 1.0)?;
-    check_count("grid", search.grid as u64, 2, 100)?;
-    check_count("iterations", search.iterations as u64, 0, 10_000)?;
-    check_count("repeats", search.repeats as u64, 0, 100)?;
-    check_range("duration", search.duration, 0.1, 1e5)?;
+    search.validate()?;
     check_range("fps", search.fps, 1e-3, 1e5)?;
     if !scene.plate.hot {
         return Err(Error::invalid(

@@ -572,6 +572,26 @@ impl Scene {
 
     /// Validation: every range, then the spheres' placement.
     fn check(&self, loc: &Locator) -> Result<()> {
+        // The count first: every later check is per sphere.
+        let count = self.sphere_count();
+        if count > MAX_SPHERES {
+            // Blame what was written: the explicit spheres alone, or the spawn beside them.
+            let (key, value) = match self.spawn {
+                Some(s) => (
+                    "spawn.count",
+                    format!("{} (with {} [[spheres]])", s.count, self.spheres.len()),
+                ),
+                None => (
+                    "spheres",
+                    format!("{} [[spheres]] entries", self.spheres.len()),
+                ),
+            };
+            return Err(Error::invalid(
+                &loc.field(key),
+                value,
+                &format!("at most {MAX_SPHERES} spheres in all, explicit and spawned"),
+            ));
+        }
         // serde fills fixed-size arrays from the first elements and ignores the rest.
         let mut arrays = vec![
             ("spawn.region".to_string(), 4),
@@ -833,13 +853,6 @@ impl Scene {
                 "at least one [[spheres]] entry or a [spawn] table",
             ));
         }
-        if count > MAX_SPHERES {
-            return Err(Error::invalid(
-                &loc.field("spawn.count"),
-                count,
-                &format!("at most {MAX_SPHERES} spheres in all, explicit and spawned"),
-            ));
-        }
         self.place(loc)?;
 
         for (i, &id) in self.output.trace_spheres.iter().enumerate() {
@@ -1061,6 +1074,11 @@ impl<'a> Locator<'a> {
                 field,
                 value,
                 range,
+            }
+            | Error::InvalidKey {
+                key: field,
+                value,
+                range,
             } => Error::InvalidParameter {
                 field: self.field(&key(&field)),
                 value,
@@ -1077,7 +1095,13 @@ impl<'a> Locator<'a> {
         let field = match e.span() {
             Some(span) => {
                 let line = self.line(span.start);
-                match self.tree.as_ref().and_then(|t| path_at(t, &span)) {
+                let path = match &self.tree {
+                    Some(t) => path_at(t, &span),
+                    // The text did not parse (a duplicate key, a syntax error): the key is
+                    // read from the line the error is on.
+                    None => key_on_line(self.text, span.start),
+                };
+                match path {
                     Some(path) => format!("{} line {line}: {path}", self.source),
                     None => format!("{} line {line}", self.source),
                 }
@@ -1109,6 +1133,49 @@ fn element_start(text: &str, name: &str, i: usize, element: &Spanned<DeValue>) -
         }
     }
     span.start
+}
+
+/// The key path written on the line holding byte `at` of `text`, read from the text itself
+/// (for text that did not parse): a table header's name, or the key before `=` prefixed by
+/// the header above it. `None` on a line with neither.
+fn key_on_line(text: &str, at: usize) -> Option<String> {
+    let at = at.min(text.len());
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+    let header = |line: &str| -> Option<String> {
+        let t = line.trim();
+        let inner = t.strip_prefix("[[").and_then(|r| r.split("]]").next());
+        let inner = inner.or_else(|| t.strip_prefix('[').and_then(|r| r.split(']').next()))?;
+        Some(inner.trim().to_string()).filter(|n| !n.is_empty())
+    };
+    let line = &text[start..end];
+    if line.trim_start().starts_with('[') {
+        return header(line);
+    }
+    let key = line.split('=').next()?.trim();
+    let bare = |k: &str| {
+        !k.is_empty()
+            && k.chars().all(|c| {
+                c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"' | '\'' | ' ')
+            })
+    };
+    if !line.contains('=') || !bare(key) {
+        return None;
+    }
+    let key: String = key
+        .split('.')
+        .map(|p| p.trim().trim_matches(|c| c == '"' || c == '\''))
+        .collect::<Vec<_>>()
+        .join(".");
+    let table = text[..start]
+        .lines()
+        .rev()
+        .find(|l| l.trim_start().starts_with('['))
+        .and_then(header);
+    Some(match table {
+        Some(t) => format!("{t}.{key}"),
+        None => key,
+    })
 }
 
 /// The deepest key path whose key or value span holds `span.start`.

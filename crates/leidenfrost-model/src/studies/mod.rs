@@ -3,7 +3,9 @@
 
 mod presets;
 
-pub use presets::{AlphaPlan, ConvergePlan, KappaPlan, SweepPlan, TradeoffPlan, TradeoffSetting};
+pub use presets::{
+    AlphaPlan, ConvergePlan, KappaPlan, MAX_KAPPA_IMPACTS, SweepPlan, TradeoffPlan, TradeoffSetting,
+};
 
 use crate::chain::{ChainParams, ImpactConfig, ImpactResult, Numerics, Stepper, run_impact};
 use crate::error::{Error, Result};
@@ -283,6 +285,10 @@ pub fn converge(
     plan: &ConvergePlan,
 ) -> Result<Vec<ConvergePoint>> {
     let height = plan.height;
+    // Every N is checked before any impact runs (a refusal names `n`).
+    for &n in &plan.ns {
+        ChainParams { n, ..*params }.validate_for_impact()?;
+    }
     let runs: Vec<(ChainParams, f64, bool)> = plan
         .ns
         .iter()

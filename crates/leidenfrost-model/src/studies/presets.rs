@@ -75,7 +75,27 @@ impl Default for KappaPlan {
     }
 }
 
+/// Most impacts of a calibration grid (kappas x heights) [-]: its runs are held in memory
+/// (~140 bytes each) before any is run.
+pub const MAX_KAPPA_IMPACTS: u64 = 1_000_000;
+
 impl KappaPlan {
+    /// The number of impacts, kappas x heights, checked before any grid is built: each count
+    /// in [2, 10000] and their product at most [`MAX_KAPPA_IMPACTS`].
+    pub fn impacts(&self) -> Result<usize> {
+        check_count("kappas", self.kappas as u64, 2, 10_000)?;
+        check_count("heights", self.heights as u64, 2, 10_000)?;
+        let n = self.kappas as u64 * self.heights as u64;
+        if n > MAX_KAPPA_IMPACTS {
+            return Err(Error::key(
+                "kappas",
+                format!("{} (x {} heights = {n} impacts)", self.kappas, self.heights),
+                &format!("at most {MAX_KAPPA_IMPACTS} impacts in all (kappas x heights)"),
+            ));
+        }
+        Ok(n as usize)
+    }
+
     /// The kappas [N]; refuses anything but 0 < kappa_from < kappa_to and at least 2 kappas.
     pub fn kappa_grid(&self) -> Result<Vec<f64>> {
         check_range("kappa_from", self.kappa_from, 1e-9, 1e9)?;
@@ -87,13 +107,13 @@ impl KappaPlan {
                 &format!("above kappa_from = {} N", self.kappa_from),
             ));
         }
-        check_count("kappas", self.kappas as u64, 2, 10_000)?;
+        self.impacts()?;
         Ok(lin_space(self.kappa_from, self.kappa_to, self.kappas))
     }
 
     /// The drop heights [m].
     pub fn height_grid(&self) -> Result<Vec<f64>> {
-        check_count("heights", self.heights as u64, 2, 10_000)?;
+        self.impacts()?;
         log_space(self.height_from, self.height_to, self.heights)
     }
 }

@@ -24,6 +24,8 @@ pub mod pairs;
 pub mod read;
 pub mod velocity;
 
+pub use read::MAX_FRAME_SPAN;
+
 use crate::error::{Error, Result};
 use serde::Serialize;
 
@@ -101,7 +103,38 @@ pub struct StatsOptions {
     pub speed_bins: usize,
 }
 
+/// Most bins of g(r) (`pair_cutoff / pair_bin`) [-]: the histogram is sized by them.
+pub const MAX_PAIR_BINS: f64 = 1e5;
+
+/// Most MSD values held at once: lags summed over particles, each lag the smaller of the
+/// longest lag and the particle's span [-] (with its pair count and weight, ~1.2 GB).
+pub const MAX_LAG_VALUES: u64 = 50_000_000;
+
 impl StatsOptions {
+    /// The pair statistics' cutoff and bin width [m] (defaults: five and a tenth of a
+    /// diameter).
+    pub fn pair_range(&self) -> (f64, f64) {
+        (
+            self.pair_cutoff.unwrap_or(5.0 * self.diameter),
+            self.pair_bin.unwrap_or(0.1 * self.diameter),
+        )
+    }
+
+    /// Checks the options, each named by its key (`diameter`, `max_lag`, `pair_cutoff`,
+    /// `pair_bin`, `speed_bins`): a front end checks them before it reads any data. Every size
+    /// they set is bounded here: g(r) has at most [`MAX_PAIR_BINS`] bins.
+    pub fn validate(&self) -> Result<()> {
+        crate::error::check_range("diameter", self.diameter, 1e-9, 1e3)?;
+        if let Some(m) = self.max_lag {
+            crate::error::check_count("max_lag", m as u64, 1, MAX_FRAME_SPAN as u64)?;
+        }
+        let (cutoff, bin) = self.pair_range();
+        crate::error::check_range("pair_cutoff", cutoff, 1e-9, 1e3)?;
+        crate::error::check_range("pair_bin", bin, cutoff / MAX_PAIR_BINS, cutoff)?;
+        crate::error::check_count("speed_bins", self.speed_bins as u64, 1, 10_000)?;
+        Ok(())
+    }
+
     /// Defaults for spheres of `diameter` [m] in `arena`.
     pub fn new(diameter: f64, arena: Arena) -> Self {
         StatsOptions {
@@ -207,6 +240,45 @@ impl Tracks {
         Ok(())
     }
 
+    /// Refuses a longest lag `max_lag` (`given` by the user, or the default) whose MSD values
+    /// over all particles exceed [`MAX_LAG_VALUES`], naming `max_lag` and the largest lag that
+    /// fits.
+    pub fn check_lag_values(&self, max_lag: usize, given: bool) -> Result<()> {
+        let values = |lag: usize| -> u64 {
+            self.tracks
+                .iter()
+                .filter(|t| t.frames.len() >= 2)
+                .map(|t| (lag as u64).min((t.span() - 1).max(0) as u64))
+                .sum()
+        };
+        if values(max_lag) <= MAX_LAG_VALUES {
+            return Ok(());
+        }
+        // The largest lag that fits, by bisection (values grows with the lag).
+        let (mut lo, mut hi) = (0usize, max_lag);
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if values(mid) <= MAX_LAG_VALUES {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Err(Error::key(
+            "max_lag",
+            if given {
+                max_lag.to_string()
+            } else {
+                format!("{max_lag} (the default: half the longest track)")
+            },
+            &format!(
+                "[1, {lo}] for these {} particles: at most {MAX_LAG_VALUES} MSD values \
+                 (lags summed over particles) are held",
+                self.tracks.len()
+            ),
+        ))
+    }
+
     /// The distinct frames with at least one particle, increasing.
     pub fn frame_numbers(&self) -> Vec<i64> {
         let mut f: Vec<i64> = self
@@ -257,8 +329,8 @@ impl Tracks {
 
     /// Every statistic, after checking the dataset (`source` names it).
     pub fn stats(&self, opts: &StatsOptions, source: &str) -> Result<TrackStats> {
+        opts.validate()?;
         self.check(source)?;
-        crate::error::check_range("diameter", opts.diameter, 1e-9, 1e3)?;
         let owned;
         let data = if opts.subtract_drift {
             owned = drift::subtract(self, &drift::compute(self));
@@ -271,13 +343,11 @@ impl Tracks {
             .max_lag
             .unwrap_or((longest / 2).max(1) as usize)
             .clamp(1, (longest - 1).max(1) as usize);
+        data.check_lag_values(max_lag, opts.max_lag.is_some())?;
         let frames = data.frame_numbers();
         let by_frame = data.by_frame();
         let d = opts.diameter;
-        let cutoff = opts.pair_cutoff.unwrap_or(5.0 * d);
-        let bin = opts.pair_bin.unwrap_or(0.1 * d);
-        crate::error::check_range("pair cutoff", cutoff, 1e-9, 1e3)?;
-        crate::error::check_range("pair bin", bin, 1e-12, cutoff)?;
+        let (cutoff, bin) = opts.pair_range();
         let arena = pairs::Region::of(opts.arena, &by_frame);
         Ok(TrackStats {
             particles: data.tracks.len(),

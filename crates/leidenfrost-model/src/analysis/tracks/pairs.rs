@@ -9,7 +9,6 @@
 
 use super::Arena;
 use serde::Serialize;
-use std::collections::{HashMap, HashSet};
 use std::f64::consts::PI;
 
 /// The particles present in one frame.
@@ -130,6 +129,17 @@ impl Region {
         if arc < 1e-5 * d { f64::NAN } else { arc }
     }
 
+    /// Whether the circle of radius `r` about (x, y) lies inside the region (every arc of a
+    /// smaller radius is then whole: [`Region::arc_inside`] gives 2 pi d).
+    pub fn holds_circle(&self, x: f64, y: f64, r: f64) -> bool {
+        match *self {
+            Region::Rect { x0, x1, y0, y1, .. } => {
+                x - x0 >= r && x1 - x >= r && y - y0 >= r && y1 - y >= r
+            }
+            Region::Disc { radius, .. } => x.hypot(y) + r <= radius,
+        }
+    }
+
     /// Distance [m] from (x, y) to the nearest wall, if the region has one.
     pub fn wall_distance(&self, x: f64, y: f64) -> Option<f64> {
         match *self {
@@ -158,32 +168,76 @@ pub struct PairCorrelation {
     pub frames: usize,
 }
 
-/// Cells of side `cell` holding the indices of the points in them.
-fn cells(pts: &[(f64, f64)], cell: f64) -> HashMap<(i64, i64), Vec<usize>> {
-    let mut map: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    for (i, &(x, y)) in pts.iter().enumerate() {
-        map.entry(((x / cell).floor() as i64, (y / cell).floor() as i64))
-            .or_default()
-            .push(i);
-    }
-    map
+/// A cell list: the points sorted by the square cell of side `cell` they fall in (by cell,
+/// then by index), each cell a range of that order. Building it is a sort; finding a point's
+/// neighbours is a look-up of nine cells, so the pairs closer than `cell` are found in time
+/// linear in the points (at a given density), not quadratic.
+struct CellList {
+    cell: f64,
+    /// The occupied cells, increasing, and where each one's points start in `order`.
+    keys: Vec<(i64, i64)>,
+    starts: Vec<usize>,
+    /// Point indices, by cell and index.
+    order: Vec<usize>,
 }
 
-/// Calls `f(i, j, d)` for every ordered pair i != j closer than `cutoff` [m].
+impl CellList {
+    fn key(cell: f64, (x, y): (f64, f64)) -> (i64, i64) {
+        ((x / cell).floor() as i64, (y / cell).floor() as i64)
+    }
+
+    fn new(pts: &[(f64, f64)], cell: f64) -> Self {
+        let mut keyed: Vec<((i64, i64), usize)> = pts
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| (Self::key(cell, p), i))
+            .collect();
+        keyed.sort_unstable();
+        let mut keys = Vec::new();
+        let mut starts = Vec::new();
+        for (n, (k, _)) in keyed.iter().enumerate() {
+            if keys.last() != Some(k) {
+                keys.push(*k);
+                starts.push(n);
+            }
+        }
+        starts.push(keyed.len());
+        CellList {
+            cell,
+            keys,
+            starts,
+            order: keyed.into_iter().map(|(_, i)| i).collect(),
+        }
+    }
+
+    /// The indices of the points in cell `k`, increasing.
+    fn members(&self, k: (i64, i64)) -> &[usize] {
+        match self.keys.binary_search(&k) {
+            Ok(c) => &self.order[self.starts[c]..self.starts[c + 1]],
+            Err(_) => &[],
+        }
+    }
+}
+
+/// Calls `f(i, j, d)` for every ordered pair i != j closer than `cutoff` [m] (and apart), i
+/// increasing, then by the neighbour cells (x offset, then y offset from -1 to 1) and j.
 fn near_pairs(pts: &[(f64, f64)], cutoff: f64, mut f: impl FnMut(usize, usize, f64)) {
-    let grid = cells(pts, cutoff);
+    let grid = CellList::new(pts, cutoff);
+    // A pair farther than the cutoff by more than round-off needs no hypot.
+    let reach = cutoff * cutoff * (1.0 + 1e-12);
     for (i, &(x, y)) in pts.iter().enumerate() {
-        let (cx, cy) = ((x / cutoff).floor() as i64, (y / cutoff).floor() as i64);
+        let (cx, cy) = CellList::key(grid.cell, (x, y));
         for dx in -1..=1 {
             for dy in -1..=1 {
-                let Some(list) = grid.get(&(cx + dx, cy + dy)) else {
-                    continue;
-                };
-                for &j in list {
+                for &j in grid.members((cx + dx, cy + dy)) {
                     if j == i {
                         continue;
                     }
-                    let d = (pts[j].0 - x).hypot(pts[j].1 - y);
+                    let (ex, ey) = (pts[j].0 - x, pts[j].1 - y);
+                    if ex * ex + ey * ey > reach {
+                        continue;
+                    }
+                    let d = ex.hypot(ey);
                     if d < cutoff && d > 0.0 {
                         f(i, j, d);
                     }
@@ -214,9 +268,20 @@ pub fn pair_correlation(
         used += 1;
         let density = (n - 1) as f64 / area;
         norm += density * n as f64 * bin;
+        // Points whose circle of radius `cutoff` lies inside the region have every arc whole
+        // (2 pi d, as `arc_inside` gives it), found without its trigonometry.
+        let inside: Vec<bool> = pts
+            .iter()
+            .map(|&(x, y)| region.holds_circle(x, y, cutoff))
+            .collect();
         near_pairs(pts, cutoff, |i, _, d| {
             let k = ((d / bin) as usize).min(bins - 1);
-            hist[k] += 1.0 / region.arc_inside(pts[i].0, pts[i].1, d);
+            let arc = if inside[i] {
+                2.0 * PI * d
+            } else {
+                region.arc_inside(pts[i].0, pts[i].1, d)
+            };
+            hist[k] += 1.0 / arc;
         });
     }
     PairCorrelation {
@@ -229,36 +294,50 @@ pub fn pair_correlation(
 /// Contacts per sphere per second [1/s]: pairs whose centres come closer than `diameter` [m]
 /// in a frame after being farther apart in the previous frame (both present in both), counted
 /// for each of the two spheres, over the sphere-time observed in consecutive frames.
+///
+/// The close pairs of a frame come from its cell list; whether such a pair was apart in the
+/// previous frame is the distance there (the same test), so nothing is stored per pair.
 pub fn contact_rate(frames: &[Frame], diameter: f64, frame_interval: f64) -> f64 {
-    let close_pairs = |frame: &Frame| -> HashSet<(usize, usize)> {
-        let mut set = HashSet::new();
-        near_pairs(&frame.points, diameter, |i, j, _| {
-            let (a, b) = (frame.ids[i], frame.ids[j]);
-            if a < b {
-                set.insert((a, b));
-            }
-        });
-        set
+    let particles = frames
+        .iter()
+        .flat_map(|f| f.ids.iter().copied())
+        .max()
+        .map_or(0, |m| m + 1);
+    // Where each particle is in the previous frame (usize::MAX: absent).
+    let mut slot = vec![usize::MAX; particles];
+    let close = |a: (f64, f64), b: (f64, f64)| {
+        let d = (b.0 - a.0).hypot(b.1 - a.1);
+        d < diameter && d > 0.0
     };
     let mut events = 0usize;
     let mut sphere_time = 0.0;
-    let mut prev: Option<(&Frame, HashSet<(usize, usize)>)> = None;
+    let mut prev: Option<&Frame> = None;
     for frame in frames {
-        let close = close_pairs(frame);
-        if let Some((p, was_close)) = &prev
+        if let Some(p) = prev
             && p.frame + 1 == frame.frame
         {
-            let present: HashSet<usize> = p.ids.iter().copied().collect();
-            sphere_time +=
-                frame.ids.iter().filter(|i| present.contains(i)).count() as f64 * frame_interval;
-            events += close
-                .iter()
-                .filter(|(a, b)| {
-                    present.contains(a) && present.contains(b) && !was_close.contains(&(*a, *b))
-                })
-                .count();
+            let present = frame.ids.iter().filter(|&&i| slot[i] != usize::MAX).count();
+            sphere_time += present as f64 * frame_interval;
+            near_pairs(&frame.points, diameter, |i, j, _| {
+                let (a, b) = (frame.ids[i], frame.ids[j]);
+                if a < b
+                    && slot[a] != usize::MAX
+                    && slot[b] != usize::MAX
+                    && !close(p.points[slot[a]], p.points[slot[b]])
+                {
+                    events += 1;
+                }
+            });
         }
-        prev = Some((frame, close));
+        if let Some(p) = prev {
+            for &i in &p.ids {
+                slot[i] = usize::MAX;
+            }
+        }
+        for (k, &i) in frame.ids.iter().enumerate() {
+            slot[i] = k;
+        }
+        prev = Some(frame);
     }
     if sphere_time > 0.0 {
         2.0 * events as f64 / sphere_time

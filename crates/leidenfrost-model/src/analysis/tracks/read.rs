@@ -38,6 +38,32 @@ pub struct Units {
     pub origin_px: (f64, f64),
 }
 
+/// Most frames from a dataset's first frame to its last [-]: each track's MSD and velocities
+/// are arrays over its span of frames, so the span, not the rows, sizes them (a million
+/// frames: 4.6 hours at 60 fps; ~0.3 GB for one track's transforms).
+pub const MAX_FRAME_SPAN: i64 = 1_000_000;
+
+/// Largest distance of a position from the origin [m]: every square, sum and difference of the
+/// statistics stays finite (and the cell lists' cells countable) within it.
+pub const MAX_POSITION: f64 = 1e6;
+
+impl Units {
+    /// Checks the units (each named by its key: `metres_per_pixel`, `fps`, `origin_px`); a
+    /// front end checks them before it reads the data.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(fps) = self.fps {
+            crate::error::check_range("fps", fps, 1e-9, 1e9)?;
+        }
+        if let Some(mpp) = self.metres_per_pixel {
+            crate::error::check_range("metres_per_pixel", mpp, 1e-12, 1e3)?;
+        }
+        let (cx, cy) = self.origin_px;
+        crate::error::check_range("origin_px", cx, -1e12, 1e12)?;
+        crate::error::check_range("origin_px", cy, -1e12, 1e12)?;
+        Ok(())
+    }
+}
+
 /// Reads the tracks file at `path`.
 pub fn read_tracks(path: &Path, units: &Units) -> Result<(Tracks, Format)> {
     let bytes = crate::error::read_limited(path, crate::error::MAX_TABLE_INPUT)?;
@@ -70,6 +96,19 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
         .iter()
         .map(|h| String::from_utf8_lossy(h).into_owned())
         .collect();
+    for (i, name) in names.iter().enumerate() {
+        if let Some(j) = names[..i].iter().position(|h| h == name) {
+            return Err(Error::invalid(
+                &format!("{source} line 1 (header), column {}", i + 1),
+                format!("{name:?}"),
+                &format!(
+                    "a header naming each column once: {name:?} is column {} and {}",
+                    j + 1,
+                    i + 1
+                ),
+            ));
+        }
+    }
     let find = |name: &str| names.iter().position(|h| h == name);
     let format = if find("frame").is_some() || find("particle").is_some() {
         Format::Trackpy
@@ -103,19 +142,25 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
         column("x")?,
         column("y")?,
     );
+    units.validate()?;
     if format == Format::Trackpy {
         if units.metres_per_pixel.is_none() {
-            return Err(Error::invalid(
-                &format!("{source}: metres per pixel"),
+            return Err(Error::key(
+                "metres_per_pixel",
                 "(not given)",
-                "a positive number of metres per pixel: trackpy's positions are in pixels",
+                &format!(
+                    "a positive number of metres per pixel: {source}'s positions are trackpy's, \
+                     in pixels"
+                ),
             ));
         }
         if units.fps.is_none() {
-            return Err(Error::invalid(
-                &format!("{source}: frames per second"),
+            return Err(Error::key(
+                "fps",
                 "(not given)",
-                "a positive frame rate: trackpy's frames are video frames",
+                &format!(
+                    "a positive frame rate [1/s]: {source}'s frames are trackpy's, video frames"
+                ),
             ));
         }
     }
@@ -185,37 +230,70 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
             "one row per particle and frame after the header",
         ));
     }
-    let (frame_interval, frame_of): (f64, Box<dyn Fn(f64) -> i64>) = match format {
+    let (frame_interval, frame_of): (f64, Box<dyn Fn(f64) -> f64>) = match format {
         Format::Trackpy => {
             let fps = units.fps.unwrap_or(1.0);
-            crate::error::check_range("frames per second", fps, 1e-9, 1e9)?;
-            (1.0 / fps, Box::new(|f: f64| f as i64))
+            (1.0 / fps, Box::new(|f: f64| f))
         }
         Format::Native => {
             let dt = match units.fps {
-                Some(fps) => {
-                    crate::error::check_range("frames per second", fps, 1e-9, 1e9)?;
-                    1.0 / fps
+                Some(fps) => 1.0 / fps,
+                None => {
+                    let step = median_step(&rows).ok_or_else(|| {
+                        Error::invalid(
+                            &format!("{source}: column t"),
+                            "a single time",
+                            "at least two distinct times (frames)",
+                        )
+                    })?;
+                    if !(1e-9..=1e9).contains(&step) {
+                        return Err(Error::invalid(
+                            &format!("{source}: column t"),
+                            format!("a median step of {step:e} s between successive times"),
+                            "successive times (frames) 1e-9 s to 1e9 s apart",
+                        ));
+                    }
+                    step
                 }
-                None => median_step(&rows).ok_or_else(|| {
-                    Error::invalid(
-                        &format!("{source}: column t"),
-                        "a single time",
-                        "at least two distinct times (frames)",
-                    )
-                })?,
             };
-            (dt, Box::new(move |t: f64| (t / dt).round() as i64))
+            (dt, Box::new(move |t: f64| (t / dt).round()))
         }
     };
     let (scale, origin) = match format {
-        Format::Trackpy => {
-            let mpp = units.metres_per_pixel.unwrap_or(1.0);
-            crate::error::check_range("metres per pixel", mpp, 1e-12, 1e3)?;
-            (mpp, units.origin_px)
-        }
+        Format::Trackpy => (units.metres_per_pixel.unwrap_or(1.0), units.origin_px),
         Format::Native => (1.0, (0.0, 0.0)),
     };
+    // The span of frames sizes the statistics' arrays: bounded before any is made.
+    let (first, last) = rows.iter().fold((&rows[0], &rows[0]), |(a, b), r| {
+        (
+            if r.when < a.when { r } else { a },
+            if r.when > b.when { r } else { b },
+        )
+    });
+    if format == Format::Native && frame_of(last.when) > 9e15 {
+        return Err(Error::invalid(
+            &format!("{source} line {}, column t", last.line),
+            last.when,
+            &format!("a time of at most 9e15 frames (of {frame_interval:e} s)"),
+        ));
+    }
+    let span = frame_of(last.when) - frame_of(first.when);
+    if span > MAX_FRAME_SPAN as f64 {
+        return Err(Error::invalid(
+            &format!("{source} line {}, column {when_name}", last.line),
+            last.when,
+            &format!(
+                "frames at most {MAX_FRAME_SPAN} frames after the first ({} on line {}){}",
+                first.when,
+                first.line,
+                if format == Format::Native {
+                    format!(" at {frame_interval:e} s per frame")
+                } else {
+                    String::new()
+                }
+            ),
+        ));
+    }
     rows.sort_by(|a, b| {
         (a.particle, a.when)
             .partial_cmp(&(b.particle, b.when))
@@ -224,11 +302,27 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
     let mut tracks: Vec<Track> = Vec::new();
     let mut last_line = 0;
     for r in &rows {
-        let f = frame_of(r.when);
+        let f = frame_of(r.when) as i64;
         let (x, y) = match format {
             Format::Trackpy => ((r.x - origin.0) * scale, (origin.1 - r.y) * scale),
             Format::Native => (r.x, r.y),
         };
+        for (v, raw, name) in [(x, r.x, "x"), (y, r.y, "y")] {
+            if v.is_nan() || v.abs() > MAX_POSITION {
+                return Err(Error::invalid(
+                    &format!("{source} line {}, column {name}", r.line),
+                    raw,
+                    &format!(
+                        "a position within {MAX_POSITION:e} m of the origin{}",
+                        if format == Format::Trackpy {
+                            " (pixels from the origin pixel times the metres per pixel)"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+        }
         match tracks.last_mut() {
             Some(t) if t.id == r.particle => {
                 if t.frames.last() == Some(&f) {
