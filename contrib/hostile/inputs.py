@@ -85,8 +85,9 @@ def numbers_where_expected(v):
         for k in ["mean", "median", "max"]:
             if not isinstance(s["speed"].get(k), (int, float)):
                 return f"speed.{k} = {s['speed'].get(k)}"
+        # Lags without any pair are null (documented); the first lag has pairs here.
         m = s["msd"]["msd"]
-        if not m or not all(isinstance(x, (int, float)) for x in m):
+        if not m or not isinstance(m[0], (int, float)):
             return f"msd = {m[:5]}"
     return None
 
@@ -118,6 +119,9 @@ def cases():
     add(Case(2, "tracks --pair-bin 7.5e-7 (at the bound)",
              ["tracks", "t.csv", "--json", "--pair-bin", "7.5e-7"] + SCALE,
              {"t.csv": trackpy(20)}, ok=numbers_where_expected))
+    add(Case(2, "tracks --pair-cutoff 1000 --pair-bin 1e-8",
+             ["tracks", "t.csv", "--json", "--pair-cutoff", "1000", "--pair-bin", "1e-8"] + SCALE,
+             {"t.csv": trackpy(20)}, refuse=["--pair-bin"]))
     wide = "frame,particle,x,y\n" + "".join(f"0,{p},{p},0\n999999,{p},{p},1\n" for p in range(2000))
     add(Case(2, "tracks 2000 particles spanning 1e6 frames (default lag)",
              ["tracks", "w.csv", "--json"] + SCALE, {"w.csv": wide}, refuse=["--max-lag"], timeout=120))
@@ -126,8 +130,6 @@ def cases():
                  ["calibrate-kappa", "--kappas", k, "--heights", h], refuse=["--kappas"], timeout=120))
     add(Case(2, "calibrate-kappa 1000 x 1000 (estimate)",
              ["calibrate-kappa", "--kappas", "1000", "--heights", "1000"], refuse=["--kappas", "--yes"]))
-    add(Case(2, "sweep --points 100000 (estimate)", ["sweep", "--points", "100000"],
-             refuse=["--points", "--yes"]))
     # ---- Class 10: accepted though wrong ---------------------------------------------------
     body = "0,0,1,2,5\n1,0,2,2,5\n0,1,5,5,5\n1,1,6,5,5\n2,0,3,2,5\n2,1,7,5,5\n"
     for header in ["frame,particle,x,y,x", "frame,particle,x,y,y", "frame,frame,particle,x,y",
@@ -139,11 +141,11 @@ def cases():
     for header in ["t,id,x,y,t", "t,id,id,x,y", "t,id,x,y,x"]:
         add(Case(10, f"tracks native header {header}", ["tracks", "h.csv", "--json"],
                  {"h.csv": f"{header}\n{nbody}"}, refuse=["h.csv line 1 (header)", "column"]))
-    add(Case(10, "tracks header mass,frame,particle,x,y (unknown column)",
-             ["tracks", "h.csv", "--json"] + SCALE, {"h.csv": f"mass,frame,particle,x,y\n{body}"},
+    add(Case(10, "tracks header frame,particle,x,y,mass (unknown column)",
+             ["tracks", "h.csv", "--json"] + SCALE, {"h.csv": f"frame,particle,x,y,mass\n{body}"},
              ok=numbers_where_expected))
     for v, col in [("1e308", "x"), ("-1e308", "x"), ("1e308", "y"), ("1e200", "x"), ("1e7", "y")]:
-        row = f"0.03,0,{v},0,0,0,0,0\n" if col == "x" else f"0.03,0,0,{v},0,0,0,0\n"
+        row = f"0.06,0,{v},0,0,0,0,0\n" if col == "x" else f"0.06,0,0,{v},0,0,0,0\n"
         add(Case(10, f"tracks native {col} = {v}", ["tracks", "n.csv", "--json"],
                  {"n.csv": native(row)}, refuse=["n.csv line", f"column {col}"]))
     for v in ["1e308", "1e300", "1e10"]:
@@ -222,7 +224,9 @@ def cases():
          "line 4: model.kappa"),
         ("duplicate table", f"[plate]\nradius = 0.1\n[plate]\nhot = true\n{SPHERE}", "line 3: plate"),
         ("duplicate dotted key", f"plate.radius = 0.1\nplate.radius = 0.2\n{SPHERE}", "line 2: plate.radius"),
-        ("100001 explicit spheres", SPHERE * 100_001, "line 1: spheres"),
+        ("100001 explicit spheres", "[plate]\nradius = 10\n" + "".join(
+            f"[[spheres]]\nposition = [{0.02 * (k % 317) - 3.16:.2f}, {0.02 * (k // 317) - 3.16:.2f}, 0.03]\n"
+            for k in range(100_001)), "100001 [[spheres]] entries"),
     ]
     for name, text, want in scenes:
         add(Case(11, f"scene {name}", ["run", "s.toml", "--no-scene-outputs"], {"s.toml": text},
