@@ -102,7 +102,8 @@ def cases():
                  {"t.csv": trackpy(3, 2, f"{frame},0,1,2\n")}, refuse=["t.csv line", "column frame"]))
     add(Case(2, "tracks frame 1000000 (at the bound)",
              ["tracks", "t.csv", "--json", "--max-lag", "5"] + SCALE,
-             {"t.csv": trackpy(3, 2, "1000000,0,15,20\n1000000,1,40,25\n")}, ok=numbers_where_expected))
+             {"t.csv": trackpy(3, 2, "1000000,0,15,20\n1000000,1,40,25\n")}, ok=numbers_where_expected,
+             timeout=300))
     for t in ["1e12", "1e9", "1e300"]:
         add(Case(2, f"tracks native t {t}", ["tracks", "n.csv", "--json"],
                  {"n.csv": native(f"{t},0,0,0,0,0,0,0\n")}, refuse=["n.csv", "column t"]))

@@ -286,7 +286,7 @@ impl ImpactRun {
         cfg.numerics.validate()?;
         check_range("impact_speed", cfg.impact_speed, 0.0, MAX_IMPACT_SPEED)?;
         if !(cfg.drop_height.is_finite() && cfg.drop_height >= 0.0) {
-            return Err(Error::invalid(
+            return Err(Error::key(
                 "drop_height",
                 cfg.drop_height,
                 "a finite height >= 0 [m]",

@@ -191,7 +191,7 @@ pub fn check_gravity(g: f64) -> Result<()> {
     if g.is_finite() && g > GRAVITY_RANGE[0] && g <= GRAVITY_RANGE[1] {
         Ok(())
     } else {
-        Err(Error::invalid(
+        Err(Error::key(
             "gravity",
             g,
             "(0, 1000] m/s^2 (a sphere must fall back to the plate: gravity 0 has no rebound \

@@ -587,7 +587,7 @@ pub fn smallest_n(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Resu
     params.validate_for_impact()?;
     num.validate()?;
     if heights.is_empty() {
-        return Err(Error::invalid("heights", "[]", "at least one drop height"));
+        return Err(Error::key("heights", "[]", "at least one drop height"));
     }
     let below: Vec<usize> = N_CANDIDATES
         .iter()

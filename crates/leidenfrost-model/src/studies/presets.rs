@@ -33,7 +33,7 @@ impl SweepPlan {
         check_range("from", self.from, 1e-9, 100.0)?;
         check_range("to", self.to, 1e-9, 100.0)?;
         if self.to <= self.from {
-            return Err(Error::invalid(
+            return Err(Error::key(
                 "to",
                 self.to,
                 &format!("above from = {} m", self.from),
@@ -101,7 +101,7 @@ impl KappaPlan {
         check_range("kappa_from", self.kappa_from, 1e-9, 1e9)?;
         check_range("kappa_to", self.kappa_to, 1e-9, 1e9)?;
         if self.kappa_to <= self.kappa_from {
-            return Err(Error::invalid(
+            return Err(Error::key(
                 "kappa_to",
                 self.kappa_to,
                 &format!("above kappa_from = {} N", self.kappa_from),
