@@ -362,5 +362,7 @@ fn arrays_of_the_wrong_length_and_starts_beyond_the_model_are_refused_by_key() {
     )
     .unwrap();
 }
+#[path = "hostile/inputs.rs"]
+mod inputs;
 #[path = "hostile/outputs.rs"]
 mod outputs;

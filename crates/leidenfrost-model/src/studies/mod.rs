@@ -3,7 +3,9 @@
 
 mod presets;
 
-pub use presets::{AlphaPlan, ConvergePlan, KappaPlan, SweepPlan, TradeoffPlan, TradeoffSetting};
+pub use presets::{
+    AlphaPlan, ConvergePlan, KappaPlan, MAX_KAPPA_IMPACTS, SweepPlan, TradeoffPlan, TradeoffSetting,
+};
 
 use crate::chain::{ChainParams, ImpactConfig, ImpactResult, Numerics, Stepper, run_impact};
 use crate::error::{Error, Result};
@@ -283,6 +285,10 @@ pub fn converge(
     plan: &ConvergePlan,
 ) -> Result<Vec<ConvergePoint>> {
     let height = plan.height;
+    // Every N is checked before any impact runs (a refusal names `n`).
+    for &n in &plan.ns {
+        ChainParams { n, ..*params }.validate_for_impact()?;
+    }
     let runs: Vec<(ChainParams, f64, bool)> = plan
         .ns
         .iter()
@@ -581,7 +587,7 @@ pub fn smallest_n(params: &ChainParams, num: &Numerics, heights: &[f64]) -> Resu
     params.validate_for_impact()?;
     num.validate()?;
     if heights.is_empty() {
-        return Err(Error::invalid("heights", "[]", "at least one drop height"));
+        return Err(Error::key("heights", "[]", "at least one drop height"));
     }
     let below: Vec<usize> = N_CANDIDATES
         .iter()
