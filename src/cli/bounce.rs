@@ -156,9 +156,10 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
         Stop::Bounces(n) => n as f64,
         Stop::Duration(d) => d.max(0.0) * 16.0,
     };
+    // Each at about the steady height's speed (1 m/s bounds the hot plate's), one core.
     super::confirm(
         "--bounces/--duration",
-        impacts * leidenfrost::world::cost::CHAIN_IMPACT_SECONDS,
+        impacts * leidenfrost::world::cost::impact(&cfg.params, &cfg.numerics, 1.0),
         a.yes,
     )?;
     let seq = run_sequence(&cfg).map_err(flag_named)?;
@@ -210,7 +211,7 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
             (false, Some(h)) => format!("steady height {h:.4} m (mean of the last ten)"),
             (false, None) => "fewer than ten bounces: no steady height".to_string(),
         }
-    });
+    })?;
     Ok(())
 }
 
@@ -380,6 +381,6 @@ pub fn analyze(a: AnalyzeArgs, m: &ArgMatches) -> Result<()> {
         value["intersection_height"] = json!(cross);
     }
     out.commit()?;
-    print(a.json, value, || summary);
+    print(a.json, value, || summary)?;
     Ok(())
 }

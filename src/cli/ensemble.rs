@@ -176,13 +176,19 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
     if a.list {
         return list(&a, &plan, &statuses);
     }
-    let estimate: f64 = plan
-        .members
-        .iter()
-        .zip(&statuses)
-        .filter(|(m, s)| shard.holds(m.id) && !matches!(s, Status::Complete(_)))
-        .map(|(m, _)| leidenfrost::world::cost::run(&m.scene, m.scene.fidelity, m.scene.duration))
-        .sum();
+    let cache_dir = a
+        .cache_dir
+        .clone()
+        .unwrap_or_else(super::run::default_cache_dir);
+    // Each member's stepping, and each response map to build once.
+    let estimate = leidenfrost::world::cost::runs(
+        plan.members
+            .iter()
+            .zip(&statuses)
+            .filter(|(m, s)| shard.holds(m.id) && !matches!(s, Status::Complete(_)))
+            .map(|(m, _)| (&m.scene, m.scene.fidelity, m.scene.duration, 1.0)),
+        Some(&cache_dir),
+    );
     super::confirm("the shard's members", estimate, a.yes)?;
     // Refuse before any work: a member of another plan or a corrupt one would be overwritten
     // or merged wrongly.
@@ -226,11 +232,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         duration: None,
         interrupt: Some(interrupt.clone()),
         threads,
-        cache_dir: Some(
-            a.cache_dir
-                .clone()
-                .unwrap_or_else(super::run::default_cache_dir),
-        ),
+        cache_dir: Some(cache_dir),
     };
     let started = Instant::now();
     let (mut ran, mut skipped) = (Vec::new(), Vec::new());
@@ -253,7 +255,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         if !done {
             // Interrupted (the exit code says so): the member is incomplete, and `out`, dropped,
             // removes it.
-            eprintln!(
+            super::say::err!(
                 "interrupted during member {}: {} members run, {} were complete; run the same \
                  command again to resume",
                 m.id,
@@ -269,7 +271,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         write_json(&tmp.join("member.json"), &manifest)?;
         out.commit()?;
         ran.push(m.id);
-        eprintln!(
+        super::say::err!(
             "member {} complete ({:.2} s)",
             m.id,
             t0.elapsed().as_secs_f64()
@@ -294,7 +296,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
                 skipped.len()
             )
         },
-    );
+    )?;
     Ok(())
 }
 
@@ -314,7 +316,11 @@ fn run_member(m: &Member, dir: &Path, opts: &RunOptions) -> Result<bool> {
     let summary = {
         let mut observers: Vec<&mut dyn Observer> =
             vec![&mut tracks, &mut impacts, &mut deaths, &mut sampler];
-        sim::run(&m.scene, opts, &mut observers)?
+        match sim::run(&m.scene, opts, &mut observers) {
+            // Stopped in the response map's build: interrupted before its first step.
+            Err(Error::Interrupted(_)) => return Ok(false),
+            r => r?,
+        }
     };
     tracks.finish()?;
     impacts.finish()?;
@@ -389,7 +395,7 @@ fn list(a: &EnsembleArgs, plan: &Plan, statuses: &[Status]) -> Result<()> {
             );
         }
         t + &format!("{done} of {} complete", plan.members.len())
-    });
+    })?;
     Ok(())
 }
 
@@ -548,7 +554,7 @@ pub fn merge(a: MergeArgs) -> Result<()> {
         .filter(|i| !found.contains_key(i))
         .collect();
     if !missing.is_empty() {
-        eprintln!(
+        super::say::err!(
             "warning: {} of {} members are not complete and not merged: {:?}",
             missing.len(),
             planned.len(),
@@ -632,7 +638,7 @@ pub fn merge(a: MergeArgs) -> Result<()> {
                 }
             )
         },
-    );
+    )?;
     Ok(())
 }
 

@@ -6,6 +6,7 @@ mod ensemble;
 mod parts;
 pub mod progress;
 mod run;
+pub mod say;
 mod single;
 mod tracks;
 
@@ -255,12 +256,13 @@ pub fn flag_named(e: Error) -> Error {
     }
 }
 
-/// Prints `value` as one JSON object with `--json`, else the text.
-pub fn print(json: bool, value: serde_json::Value, text: impl FnOnce() -> String) {
+/// Prints `value` as one JSON object with `--json`, else the text; a failure to write stdout
+/// is an error (exit 1).
+pub fn print(json: bool, value: serde_json::Value, text: impl FnOnce() -> String) -> Result<()> {
     if json {
-        println!("{value}");
+        say::out!("{value}")
     } else {
-        println!("{}", text());
+        say::out!("{}", text())
     }
 }
 
@@ -278,7 +280,7 @@ pub fn confirm(what: &str, seconds: f64, yes: bool) -> Result<()> {
         ));
     }
     if seconds > leidenfrost::world::cost::TELL_ABOVE {
-        eprintln!(
+        say::err!(
             "{what}: estimated {} of wall time",
             leidenfrost::world::cost::human(seconds)
         );

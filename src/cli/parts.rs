@@ -97,7 +97,7 @@ impl ShardArgs {
                     std::fs::write(tmp, text).map_err(|e| Error::io(tmp, e))
                 })?;
                 out.commit()?;
-                eprintln!(
+                super::say::err!(
                     "shard {shard}: {} of {} impacts written to {}",
                     part.results.len(),
                     runs.len(),

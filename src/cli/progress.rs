@@ -33,7 +33,7 @@ impl Bar {
         let Ok(mut l) = log.lock() else { return };
         if l.last.elapsed() >= LOG_EVERY {
             l.last = Instant::now();
-            eprintln!(
+            super::say::err!(
                 "{}: {}/{} after {:.0} s",
                 l.what,
                 self.bar.position(),

@@ -150,9 +150,15 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     if let Some(d) = a.duration {
         leidenfrost::error::check_range("--duration", d, 1e-6, 1e5)?;
     }
+    let cache_dir = a.cache_dir.clone().unwrap_or_else(default_cache_dir);
     super::confirm(
-        "the run (spheres x duration / world_step)",
-        leidenfrost::world::cost::run(&sc, a.fidelity.unwrap_or(sc.fidelity), duration),
+        "the run (spheres x duration / world_step, and the response maps to build)",
+        leidenfrost::world::cost::run(
+            &sc,
+            a.fidelity.unwrap_or(sc.fidelity),
+            duration,
+            Some(&cache_dir),
+        ),
         a.yes,
     )?;
     let mut out =
@@ -221,7 +227,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         duration: a.duration,
         interrupt: Some(super::progress::interrupt_flag()),
         threads,
-        cache_dir: Some(a.cache_dir.clone().unwrap_or_else(default_cache_dir)),
+        cache_dir: Some(cache_dir),
     };
     // Tables are written as the run goes; the figure keeps only the last trail.
     let mut track_table = match (&tracks_path, a.tracks_format) {
@@ -288,7 +294,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     let closed = recorder.map(Recorder::finish);
     let s = summary?;
     if let Some(MapSource::Rebuilt(why)) = &s.map_source {
-        eprintln!("warning: the response map was rebuilt: {why}");
+        super::say::err!("warning: the response map was rebuilt: {why}");
     }
     if let Some(c) = closed {
         c?;
@@ -335,7 +341,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
                 }
             )
         },
-    );
+    )?;
     Ok(())
 }
 
@@ -354,6 +360,10 @@ pub struct MapErrorArgs {
     /// Directory of the response maps' cache (as for `run`).
     #[arg(long)]
     cache_dir: Option<PathBuf>,
+    /// Run even if the work (the maps to build and the probes) is estimated above an hour of
+    /// wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -369,9 +379,26 @@ pub fn map_error(a: MapErrorArgs) -> Result<()> {
     }
     let spec = sc.map_spec();
     let cache = a.cache_dir.clone().unwrap_or_else(default_cache_dir);
-    let (maps, _) = MapSet::load(Some(&cache), &spec, &sc.map_masses())?;
+    {
+        use leidenfrost::world::cost;
+        let maps: f64 = cost::maps(&sc, Fidelity::Map, Some(&cache))
+            .iter()
+            .map(|(_, s)| s)
+            .sum();
+        // Every tabulated mass and every one halfway: at most `--speeds` probes each.
+        let probes = (2 * sc.map_masses().len() - 1) * a.speeds;
+        let probe = cost::impact(&spec.params, &spec.numerics, 0.5);
+        super::confirm(
+            "the maps to build and --speeds probes",
+            maps + probes as f64 * probe / cost::cores(),
+            a.yes,
+        )?;
+    }
+    // A signal stops the build and the probes (nothing written, exit 128 + the signal).
+    let stop = super::progress::interrupt_flag();
+    let (maps, _) = MapSet::load_until(Some(&cache), &spec, &sc.map_masses(), Some(&stop))?;
     let points = maps.probe_points(&spec, a.speeds)?;
-    let probes = maps.probe(&spec, &points)?;
+    let probes = maps.probe_until(&spec, &points, Some(&stop))?;
     let stats = |f: &dyn Fn(&leidenfrost::world::response::MapProbe) -> f64| {
         let mut v: Vec<f64> = probes.iter().map(f).collect();
         v.sort_by(f64::total_cmp);
@@ -381,6 +408,9 @@ pub fn map_error(a: MapErrorArgs) -> Result<()> {
     let (contact_median, contact_max) = stats(&|p| p.contact_error);
     if let Some(p) = &a.out {
         out.csv(p, &probes)?;
+    }
+    if stop.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(leidenfrost::error::Error::Interrupted("map-error".into()));
     }
     out.commit()?;
     let masses = maps.masses.clone();
@@ -409,6 +439,6 @@ pub fn map_error(a: MapErrorArgs) -> Result<()> {
                 100.0 * contact_max
             )
         },
-    );
+    )?;
     Ok(())
 }

@@ -47,6 +47,10 @@ pub struct ImpactArgs {
     /// Draw Fig. 4c (gap vs time during contact, power spectrum inset) to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Run even if the impact (its steps times --n) is estimated above an hour of wall time
+    /// (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -75,6 +79,20 @@ fn level_of_detail(
     Ok((chosen, Some(choice)))
 }
 
+/// The level-of-detail measurement of --n-auto: 8 heights, hot and cold, at --n and below [s]
+/// (bounded by twice the impacts at --n: N halves from one candidate to the next).
+fn n_auto_cost(
+    params: &leidenfrost::chain::ChainParams,
+    num: &leidenfrost::chain::Numerics,
+) -> Result<f64> {
+    let heights = SweepPlan {
+        points: 8,
+        ..SweepPlan::default()
+    }
+    .heights()?;
+    Ok(2.0 * leidenfrost::world::cost::impact_runs(&studies::sweep_runs(params, &heights), num))
+}
+
 /// Why a shard writes nothing but its part.
 const SHARD_ONLY: &str = "a shard writes only its part file; give the outputs to the run that merges the parts with --parts";
 
@@ -98,6 +116,17 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
     check_range("--height", a.height, 0.0, 100.0)?;
     let params = a.model.params().map_err(flag_named)?;
     let num = a.numerics.numerics(m)?;
+    super::confirm(
+        "the impact (--n masses, steps of --dt or the automatic step)",
+        leidenfrost::world::cost::impact_runs(&[(params, a.height, !a.cold)], &num)
+            * leidenfrost::world::cost::cores()
+            + if a.n_auto {
+                n_auto_cost(&params, &num)?
+            } else {
+                0.0
+            },
+        a.yes,
+    )?;
     let (params, n_choice) = level_of_detail(params, &num, a.n_auto)?;
     let mut cfg = ImpactConfig::from_height(params, num, a.height, !a.cold);
     if wants_trace {
@@ -157,7 +186,7 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
                     .map(|f| format!("{:.0} Hz", f))
                     .unwrap_or_else(|| "none (no gap opened)".into()),
             )
-    });
+    })?;
     Ok(())
 }
 
@@ -231,19 +260,26 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
     }
     let params = a.model.params().map_err(flag_named)?;
     let num = a.numerics.numerics(m)?;
-    let (params, n_choice) = level_of_detail(params, &num, a.n_auto)?;
     let plan = SweepPlan {
         from: a.from,
         to: a.to,
         points: a.points,
     };
     let heights = plan.heights().map_err(flag_named)?;
-    let runs = studies::sweep_runs(&params, &heights);
+    // Before any work, at --n (--n-auto's choice is no larger).
     super::confirm(
-        "--points",
-        leidenfrost::world::cost::impacts(runs.len() / a.shard.share()),
+        "--points (at --n masses)",
+        leidenfrost::world::cost::impact_runs(&studies::sweep_runs(&params, &heights), &num)
+            / a.shard.share() as f64
+            + if a.n_auto {
+                n_auto_cost(&params, &num)?
+            } else {
+                0.0
+            },
         a.yes,
     )?;
+    let (params, n_choice) = level_of_detail(params, &num, a.n_auto)?;
+    let runs = studies::sweep_runs(&params, &heights);
     let Some(results) = a.shard.execute("sweep", &num, &runs).map_err(flag_named)? else {
         return Ok(());
     };
@@ -297,7 +333,7 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
             None => "no equilibrium height in range".into(),
         };
         s + &format!("\ncrossings of injection and loss [m]: {crossings:.4?}")
-    });
+    })?;
     Ok(())
 }
 
@@ -400,7 +436,7 @@ pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
             );
         }
         s + &format!("best kappa {best:.3?} N")
-    });
+    })?;
     Ok(())
 }
 
@@ -419,6 +455,10 @@ pub struct ConvergeArgs {
     /// Draw Supp. Fig. 6c-d to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Run even if the impacts (two per N of --ns) are estimated above an hour of wall time
+    /// (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -438,6 +478,25 @@ pub fn converge(a: ConvergeArgs, m: &ArgMatches) -> Result<()> {
         height: a.height,
         ns: a.ns.clone(),
     };
+    // Before any work: a cold and a hot impact at each N (an N out of range is refused by the
+    // study; it costs nothing here).
+    let runs: Vec<_> = plan
+        .ns
+        .iter()
+        .filter(|&&n| {
+            (leidenfrost::chain::MASSES_RANGE[0]..=leidenfrost::chain::MASSES_RANGE[1])
+                .contains(&(n as u64))
+        })
+        .flat_map(|&n| {
+            let p = leidenfrost::chain::ChainParams { n, ..params };
+            [(p, a.height, false), (p, a.height, true)]
+        })
+        .collect();
+    super::confirm(
+        "--ns",
+        leidenfrost::world::cost::impact_runs(&runs, &num),
+        a.yes,
+    )?;
     let points = studies::converge(&params, &num, &plan).map_err(flag_named)?;
     if let Some(path) = &a.plot {
         out.write(path, |tmp| plot::supp_fig6(tmp, &points))?;
@@ -459,7 +518,7 @@ pub fn converge(a: ConvergeArgs, m: &ArgMatches) -> Result<()> {
             );
         }
         s
-    });
+    })?;
     Ok(())
 }
 
@@ -484,6 +543,10 @@ pub struct TradeoffArgs {
     /// Write the rows as CSV.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Run even if the settings' impacts (at --height, and a hot and a cold one per further
+    /// height) are estimated above an hour of wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -518,6 +581,31 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
         error_heights,
         ..TradeoffPlan::default()
     };
+    {
+        // The reference and each setting: a hot and a cold impact at --height (the hot one up
+        // to `repeats` times), and a hot and a cold one at each further height, one core each.
+        use leidenfrost::world::cost;
+        let speed = |h: f64| leidenfrost::material::impact_speed(h, params.gravity);
+        let reference = studies::TradeoffSetting::fixed(
+            leidenfrost::chain::Stepper::Explicit,
+            201,
+            REFERENCE_DT,
+        );
+        let seconds: f64 = std::iter::once(&reference)
+            .chain(&plan.settings)
+            .map(|s| {
+                let p = leidenfrost::chain::ChainParams { n: s.n, ..params };
+                (1 + plan.repeats.max(1)) as f64 * cost::impact(&p, &s.numerics, speed(plan.height))
+                    + plan
+                        .error_heights
+                        .iter()
+                        .map(|&h| 2.0 * cost::impact(&p, &s.numerics, speed(h)))
+                        .sum::<f64>()
+                        / cost::cores()
+            })
+            .sum();
+        super::confirm("--error-heights/--sweep-heights", seconds, a.yes)?;
+    }
     let (rows, refused) = studies::tradeoff(&params, &plan).map_err(flag_named)?;
     if let Some(path) = &a.out {
         out.csv(path, &rows)?;
@@ -577,7 +665,7 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
             );
         }
         s
-    });
+    })?;
     Ok(())
 }
 
@@ -599,6 +687,10 @@ pub struct CalibrateAlphaArgs {
     model: ModelArgs,
     #[command(flatten)]
     numerics: NumericsArgs,
+    /// Run even if the search (sweeps of 31 hot impacts at each alpha tried) is estimated above
+    /// an hour of wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -619,6 +711,19 @@ pub fn calibrate_alpha(a: CalibrateAlphaArgs, m: &ArgMatches) -> Result<()> {
         alpha_from: a.alpha_from,
         alpha_to: a.alpha_to,
     };
+    // Two bisections in log alpha down to 2e-3 (their ends, then halvings) and the answer, each a
+    // sweep of 31 hot impacts around the steady height.
+    let ratio = (a.alpha_to / a.alpha_from).ln();
+    if ratio.is_finite() && ratio > 0.0 {
+        let halvings = (ratio / 2e-3).log2().ceil().max(0.0);
+        let sweeps = 2.0 * (2.0 + halvings) + 1.0;
+        let runs = [(params, a.steady_height.clamp(1e-3, 1.0), true); 31];
+        super::confirm(
+            "--alpha-from/--alpha-to (at --n masses)",
+            sweeps * leidenfrost::world::cost::impact_runs(&runs, &num),
+            a.yes,
+        )?;
+    }
     let cal = studies::calibrate_alpha(&params, &num, &plan).map_err(flag_named)?;
     let value = serde_json::to_value(&cal).expect("serialises");
     print(a.json, value, || {
@@ -637,6 +742,6 @@ pub fn calibrate_alpha(a: CalibrateAlphaArgs, m: &ArgMatches) -> Result<()> {
             cal.alpha_range[1],
             cal.tolerance * 1e3
         )
-    });
+    })?;
     Ok(())
 }

@@ -226,7 +226,7 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
             );
         }
         s.trim_end().to_string()
-    });
+    })?;
     Ok(())
 }
 
@@ -272,6 +272,10 @@ pub struct RenderArgs {
     /// Directory of the response maps' cache.
     #[arg(long)]
     cache_dir: Option<PathBuf>,
+    /// Run even if the work (the run, the maps to build, the frames) is estimated above an hour
+    /// of wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -327,6 +331,26 @@ pub fn render(a: RenderArgs) -> Result<()> {
     let duration = a.duration.unwrap_or(sc.duration);
     check_range("--duration", duration, 1e-6, 1e5)?;
     let frames = (duration * camera.fps).floor() as u64 + 1;
+    let cache_dir = a
+        .cache_dir
+        .clone()
+        .unwrap_or_else(super::run::default_cache_dir);
+    {
+        use leidenfrost::world::cost;
+        let fidelity = a.fidelity.unwrap_or(sc.fidelity);
+        super::confirm(
+            "the render (the run, its response maps, and --duration x --fps frames of --width x \
+             --height)",
+            cost::run(&sc, fidelity, duration, Some(&cache_dir))
+                + cost::frames(
+                    frames,
+                    u64::from(camera.width) * u64::from(camera.height),
+                    subframes(a.blur),
+                    mp4,
+                ),
+            a.yes,
+        )?;
+    }
     let tmp = out.reserve(&a.out);
     let images = if mp4 {
         #[cfg(feature = "h264")]
@@ -364,11 +388,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
         duration: Some(duration),
         interrupt: Some(super::progress::interrupt_flag()),
         threads: a.threads.unwrap_or(0),
-        cache_dir: Some(
-            a.cache_dir
-                .clone()
-                .unwrap_or_else(super::run::default_cache_dir),
-        ),
+        cache_dir: Some(cache_dir),
     };
     let summary = sim::run(&sc, &opts, &mut sampler)?;
     use leidenfrost::output::camera::FrameSink;
@@ -398,7 +418,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
             camera.origin_px(),
             a.out.display()
         )
-    });
+    })?;
     Ok(())
 }
 
@@ -414,7 +434,8 @@ pub struct CalibrateKicksArgs {
     /// Frames per second of the video.
     #[arg(long)]
     fps: Option<f64>,
-    /// The scene to fit the kicks of (default: the bundled fig1a.toml at map detail).
+    /// The scene to fit the kicks of (default: the bundled fig1a.toml, run at map detail; a
+    /// scene given here runs at its own fidelity unless --fidelity says otherwise).
     #[arg(long)]
     scene: Option<PathBuf>,
     /// Simulated time of each evaluation [s].
@@ -442,12 +463,18 @@ pub struct CalibrateKicksArgs {
     /// Longest lag of the MSD [frames] (default half the longest track).
     #[arg(long)]
     max_lag: Option<usize>,
-    /// Normal-response model of the evaluations (default the scene's; fig1a: map).
+    /// Normal-response model of the evaluations (default: the fidelity of the scene given with
+    /// --scene, e.g. `chain` for scenes/fig1a.toml; `map` for the bundled fig1a.toml used
+    /// without --scene).
     #[arg(long, value_parser = names::<Fidelity>(&Fidelity::NAMES))]
     fidelity: Option<Fidelity>,
     /// Directory of the response maps' cache.
     #[arg(long)]
     cache_dir: Option<PathBuf>,
+    /// Run even if the work (every evaluation's run, and the response maps to build) is
+    /// estimated above an hour of wall time (otherwise refused).
+    #[arg(long)]
+    yes: bool,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -463,6 +490,36 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
             s
         }
     };
+    let cache_dir = a
+        .cache_dir
+        .clone()
+        .unwrap_or_else(super::run::default_cache_dir);
+    {
+        // Before any work: each evaluation is a run of the scene for --duration.
+        let search = KickSearch {
+            grid: a.grid,
+            iterations: a.iterations,
+            repeats: a.repeats,
+            ..KickSearch::default()
+        };
+        let fidelity = a.fidelity.unwrap_or(sc.fidelity);
+        super::confirm(
+            &format!(
+                "the calibration (about {} evaluations of --grid, --iterations and --repeats, \
+                 each a {} run of --duration at fidelity {})",
+                search.evaluations(),
+                leidenfrost::world::cost::human(leidenfrost::world::cost::stepping(
+                    &sc, fidelity, a.duration
+                )),
+                fidelity.name()
+            ),
+            leidenfrost::world::cost::runs(
+                [(&sc, fidelity, a.duration, search.evaluations() as f64)],
+                Some(&cache_dir),
+            ),
+            a.yes,
+        )?;
+    }
     let units = Units {
         metres_per_pixel: a.metres_per_pixel,
         fps: a.fps,
@@ -489,11 +546,7 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         fidelity: a.fidelity,
         interrupt: None,
         threads: 0,
-        cache_dir: Some(
-            a.cache_dir
-                .clone()
-                .unwrap_or_else(super::run::default_cache_dir),
-        ),
+        cache_dir: Some(cache_dir),
         duration: None,
     };
     let fit = calibrate::calibrate_kicks(&sc, &video, &search, &opts, &stats)?;
@@ -519,6 +572,6 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
                 .map_or("-".into(), |p| format!("{:.1} % apart", 100.0 * p)),
             fit.evaluations
         )
-    });
+    })?;
     Ok(())
 }

@@ -71,6 +71,10 @@ pub enum Error {
     /// A fault of this program rather than of its input; please report it.
     #[error("internal error (please report it): {0}")]
     Internal(String),
+    /// Work stopped on request (a signal) before it had a result, named by what it was
+    /// (`the response map's build`); nothing of it was kept.
+    #[error("{0} was interrupted")]
+    Interrupted(String),
 }
 
 /// Shorthand for results of this project.

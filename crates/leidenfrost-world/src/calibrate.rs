@@ -59,6 +59,16 @@ impl Default for KickSearch {
     }
 }
 
+impl KickSearch {
+    /// Evaluations (runs of the scene) the search makes, about: the grid's, each fit's three
+    /// starting vertices and one and a half per Nelder-Mead iteration (one to four each; the
+    /// search stops early once the simplex has shrunk), and the answer's.
+    pub fn evaluations(&self) -> usize {
+        let per_fit = 3 + (3 * self.iterations).div_ceil(2);
+        self.grid * self.grid + (self.repeats + 1) * per_fit + 1
+    }
+}
+
 /// One evaluation of the objective.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Evaluation {

@@ -8,13 +8,45 @@
 //! rebuilt with a warning. Files are written under a name unique to the process and renamed into
 //! place, so concurrent runs sharing a cold cache each leave a whole file.
 
-use leidenfrost_model::chain::{ChainParams, ImpactConfig, Numerics, run_impact};
+use leidenfrost_model::chain::{ChainParams, ImpactConfig, ImpactResult, ImpactRun, Numerics};
 use leidenfrost_model::error::{Error, Result};
 use leidenfrost_model::grid::log_space;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// What an interrupted build is called in its error ([`Error::Interrupted`]).
+const BUILD: &str = "the response map's build";
+
+/// Simulated time a chain impact of the maps advances between two looks at the stop flag [s]:
+/// a few hundred steps at the automatic step, well under a millisecond of wall time.
+const STOP_SLICE: f64 = 1e-4;
+
+/// `Err(Interrupted(what))` once `stop` is set.
+fn check_stop(stop: Option<&AtomicBool>, what: &str) -> Result<()> {
+    if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+        return Err(Error::Interrupted(what.to_string()));
+    }
+    Ok(())
+}
+
+/// One chain impact, advanced in slices of [`STOP_SLICE`] with a look at `stop` between them
+/// (the same steps as [`leidenfrost_model::chain::run_impact`]: a slice ends after the step that
+/// crosses its end, so slicing changes no step).
+pub(crate) fn stoppable_impact(
+    cfg: &ImpactConfig,
+    stop: Option<&AtomicBool>,
+    what: &str,
+) -> Result<ImpactResult> {
+    check_stop(stop, what)?;
+    let mut run = ImpactRun::start(cfg)?;
+    while !run.advance_to(run.time() + STOP_SLICE)? {
+        check_stop(stop, what)?;
+    }
+    Ok(run.finish()?.result)
+}
 
 /// Version of the map's file format and of the tabulation in this file.
 const MAP_FORMAT: u32 = 2;
@@ -112,6 +144,13 @@ impl MapSpec {
 impl ResponseMap {
     /// Builds the map: one chain impact at each tabulated speed, in parallel.
     pub fn build(spec: &MapSpec) -> Result<ResponseMap> {
+        Self::build_until(spec, None)
+    }
+
+    /// [`ResponseMap::build`], stopped within a fraction of a second once `stop` is set (every
+    /// impact looks at it every [`STOP_SLICE`] of simulated time): then
+    /// [`Error::Interrupted`], and nothing is kept.
+    pub fn build_until(spec: &MapSpec, stop: Option<&AtomicBool>) -> Result<ResponseMap> {
         let speeds = spec.speeds()?;
         let g = spec.params.gravity;
         let pb = leidenfrost_model::progress::start(speeds.len() as u64, "response map: impacts");
@@ -119,7 +158,7 @@ impl ResponseMap {
             .par_iter()
             .map(|&v| {
                 let cfg = ImpactConfig::from_speed(spec.params, spec.numerics, v, spec.hot);
-                let r = run_impact(&cfg)?.result;
+                let r = stoppable_impact(&cfg, stop, BUILD)?;
                 pb.inc(1);
                 Ok(MapPoint {
                     impact_speed: r.impact_speed,
@@ -137,6 +176,16 @@ impl ResponseMap {
     /// The map from the cache directory `dir` if a usable file with its key is there, else
     /// built and stored there.
     pub fn cached(dir: &Path, spec: &MapSpec) -> Result<(ResponseMap, MapSource)> {
+        Self::cached_until(dir, spec, None)
+    }
+
+    /// [`ResponseMap::cached`], its build stopped once `stop` is set ([`Self::build_until`]):
+    /// the cache then holds no file of this map, neither whole nor partial.
+    pub fn cached_until(
+        dir: &Path,
+        spec: &MapSpec,
+        stop: Option<&AtomicBool>,
+    ) -> Result<(ResponseMap, MapSource)> {
         let path = spec.cache_file(dir);
         let source = match std::fs::read(&path) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => MapSource::Built,
@@ -146,8 +195,9 @@ impl ResponseMap {
                 Err(why) => MapSource::Rebuilt(format!("{} {why}", path.display())),
             },
         };
-        let map = Self::build(spec)?;
+        let map = Self::build_until(spec, stop)?;
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        remove_stale_partials(dir);
         write_whole(&path, &serde_json::to_vec(&map).expect("a map serialises"))?;
         Ok((map, source))
     }
@@ -235,6 +285,18 @@ impl MapSet {
     /// itself), from the cache directory `dir` where usable, else built (and stored there).
     /// The source is `Cache` if every map came from the cache, `Rebuilt` if any was rebuilt.
     pub fn load(dir: Option<&Path>, spec: &MapSpec, masses: &[f64]) -> Result<(MapSet, MapSource)> {
+        Self::load_until(dir, spec, masses, None)
+    }
+
+    /// [`MapSet::load`], stopped within a fraction of a second once `stop` is set (a signal):
+    /// then [`Error::Interrupted`]; the maps already stored stay whole, the one being built is
+    /// not stored.
+    pub fn load_until(
+        dir: Option<&Path>,
+        spec: &MapSpec,
+        masses: &[f64],
+        stop: Option<&AtomicBool>,
+    ) -> Result<(MapSet, MapSource)> {
         if masses.is_empty()
             || masses
                 .windows(2)
@@ -252,8 +314,8 @@ impl MapSet {
                 at.params = spec.params.with_mass(m);
             }
             let (map, source) = match dir {
-                Some(dir) => ResponseMap::cached(dir, &at)?,
-                None => (ResponseMap::build(&at)?, MapSource::Built),
+                Some(dir) => ResponseMap::cached_until(dir, &at, stop)?,
+                None => (ResponseMap::build_until(&at, stop)?, MapSource::Built),
             };
             maps.push(map);
             sources.push(source);
@@ -364,6 +426,16 @@ impl MapSet {
     /// The maps' response at each (mass [kg], impact speed [m/s]) of `points` against a live
     /// chain impact of that sphere (the chain of `spec` at that mass), in parallel.
     pub fn probe(&self, spec: &MapSpec, points: &[(f64, f64)]) -> Result<Vec<MapProbe>> {
+        self.probe_until(spec, points, None)
+    }
+
+    /// [`MapSet::probe`], stopped within a fraction of a second once `stop` is set.
+    pub fn probe_until(
+        &self,
+        spec: &MapSpec,
+        points: &[(f64, f64)],
+        stop: Option<&AtomicBool>,
+    ) -> Result<Vec<MapProbe>> {
         let g = spec.params.gravity;
         points
             .par_iter()
@@ -374,7 +446,7 @@ impl MapSet {
                     spec.params.with_mass(mass)
                 };
                 let cfg = ImpactConfig::from_speed(params, spec.numerics, speed, spec.hot);
-                let r = run_impact(&cfg)?.result;
+                let r = stoppable_impact(&cfg, stop, "the maps' probes against the chain")?;
                 let chain_release_speed = (2.0 * g * r.rebound_height).sqrt();
                 let (map_release_speed, map_contact_time) = self.response(mass, speed);
                 let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
@@ -396,6 +468,36 @@ impl MapSet {
 /// Impact speeds the map is probed at [m/s]: drops of the bottom from about 0.5 mm to 11 cm,
 /// the bounces a run sees.
 pub const PROBE_SPEEDS: [f64; 2] = [0.1, 1.5];
+
+/// Removes the temporary map files ([`write_whole`]'s `.map-<key>.json.<pid>.<nanos>.partial`)
+/// in the cache `dir` whose process is no longer running (killed while writing). Linux only
+/// (`/proc`); elsewhere such files are ignored: no map is ever read from them.
+fn remove_stale_partials(dir: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = name.strip_prefix(".map-") else {
+            continue;
+        };
+        let Some(rest) = rest.strip_suffix(".partial") else {
+            continue;
+        };
+        // `<key>.json.<pid>.<nanos>`
+        let mut fields = rest.rsplit('.');
+        let (_nanos, pid) = (fields.next(), fields.next());
+        if let Some(pid) = pid.and_then(|p| p.parse::<u32>().ok())
+            && pid != std::process::id()
+            && !Path::new(&format!("/proc/{pid}")).exists()
+        {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
 
 /// Writes `bytes` to `path` through a file named for this process and moment, renamed into
 /// place: readers see no file or a whole one, and concurrent writers do not mix.

@@ -119,7 +119,8 @@ pub struct RunOptions {
     pub duration: Option<f64>,
     /// Worker threads for the contacts (0: all cores); the results do not depend on it.
     pub threads: usize,
-    /// Set to stop the run early; the outputs are completed.
+    /// Set to stop the run early; the outputs are completed. Set during the response map's
+    /// build, it stops the build and the run fails with [`Error::Interrupted`] (no step taken).
     pub interrupt: Option<Arc<AtomicBool>>,
     /// Directory of the response maps' disk cache; `None` builds maps in memory only.
     pub cache_dir: Option<PathBuf>,
@@ -134,6 +135,7 @@ fn check_chain_takes(
     specs: &[crate::scene::SphereSpec],
     params: leidenfrost_model::chain::ChainParams,
     numerics: leidenfrost_model::chain::Numerics,
+    stop: Option<&AtomicBool>,
 ) -> Result<()> {
     let g = scene.gravity;
     let fastest = specs
@@ -147,7 +149,7 @@ fn check_chain_takes(
         fastest,
         scene.plate.hot,
     );
-    match leidenfrost_model::chain::run_impact(&cfg) {
+    match crate::response::stoppable_impact(&cfg, stop, "the check of the chain before the run") {
         Ok(_) => Ok(()),
         // A step the scene gave: the stepper's own message, naming model.dt.
         Err(e @ Error::UnstableStep { .. }) if numerics.dt.is_some() => {
@@ -364,13 +366,15 @@ impl World {
         let traced = &scene.output.trace_spheres;
         let levels = levels(fidelity, n, traced);
         if levels.contains(&Level::Chain) {
-            check_chain_takes(scene, &specs, params, numerics)?;
+            check_chain_takes(scene, &specs, params, numerics, opts.interrupt.as_deref())?;
         }
         let (map, map_source) = if levels.contains(&Level::Map) {
-            let (map, source) = MapSet::load(
+            // A signal stops the build too (`Error::Interrupted`: no run, nothing to keep).
+            let (map, source) = MapSet::load_until(
                 opts.cache_dir.as_deref(),
                 &scene.map_spec(),
                 &scene.map_masses(),
+                opts.interrupt.as_deref(),
             )?;
             (Some(map), Some(source))
         } else {
