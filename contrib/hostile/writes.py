@@ -297,6 +297,12 @@ def watch(binary, args, d, within):
     deadline = time.time() + within
     while time.time() < deadline and p.poll() is None and not found.is_set():
         time.sleep(0.05)
+    if found.is_set():
+        # A refusal says "estimated" too: give the process a moment to exit.
+        try:
+            p.wait(timeout=1.0)
+        except subprocess.TimeoutExpired:
+            pass
     code = p.poll()
     if code is None:
         p.kill()
@@ -320,7 +326,7 @@ def class6(binary):
          "refuse"),
         ("crowd 1e5 s", None, ["run", CROWD, "--duration", "1e5", "--no-scene-outputs"],
          "refuse"),
-        ("fig1a chain 1e4 s", None, ["run", FIG1A, "--duration", "1e4", "--no-scene-outputs"],
+        ("fig1a chain 1e5 s", None, ["run", FIG1A, "--duration", "1e5", "--no-scene-outputs"],
          "refuse"),
         ("one sphere world_step 1e-6, 1e4 s", "one-fine", ["run", "one.toml", "--duration",
                                                           "1e4"], "refuse"),
@@ -337,7 +343,7 @@ def class6(binary):
         ("render lifetime 1e4 s", None, ["render", LIFETIME, "--duration", "1e4", "--out",
                                          "frames"], "refuse"),
         ("converge --ns 100000,100000", None, ["converge", "--ns", "100000,100000"], "refuse"),
-        ("sweep --n 20000", None, ["sweep", "--n", "20000"], "refuse"),
+        ("sweep --n 40000", None, ["sweep", "--n", "40000"], "refuse"),
         ("bounce --bounces 1e7", None, ["bounce", "--bounces", "10000000"], "refuse"),
     ]
     for points, masses in [(10000, 1), (4000, 4), (2000, 12), (10000, 2)]:
@@ -350,6 +356,8 @@ def class6(binary):
         ("render lifetime 600 s", None, ["render", LIFETIME, "--out", "frames"], "announce"),
         ("map-error maps 4000x4", (4000, 4), ["map-error", "scene.toml"], "announce"),
         ("impact --n 100000", None, ["impact", "--n", "100000"], "announce"),
+        ("fig1a chain 1e4 s", None, ["run", FIG1A, "--duration", "1e4", "--no-scene-outputs"],
+         "announce"),
         ("sweep --n 5000", None, ["sweep", "--n", "5000"], "announce"),
         ("map-error lifetime", None, ["map-error", LIFETIME], "quiet"),
         ("fig1a 1 s restitution", None,

@@ -162,7 +162,9 @@ fn a_signal_stops_the_response_map_build_within_a_second_and_leaves_nothing() {
     // build itself would take minutes.
     let bound = Duration::from_secs(3);
     let wait = Duration::from_millis(1500);
-    let cases: [(&str, &[&str], usize, usize, i32, &[&str]); 5] = [
+    // (name, arguments, map_points, map_masses, signal, what the directory holds after)
+    type Case<'a> = (&'a str, &'a [&'a str], usize, usize, i32, &'a [&'a str]);
+    let cases: [Case; 5] = [
         (
             "run-term",
             &["run", "scene.toml", "--tracks", "t.csv", "--plot", "p.png"],
@@ -392,6 +394,8 @@ fn work_that_grows_with_the_input_is_announced_or_refused_maps_included() {
 /// `run ... --json`: its wall time and its CPU time (user and system) [s].
 fn measured(dir: &Path, scene: &str, args: &[&str]) -> (f64, f64) {
     use std::io::Read;
+    // Reaped below by wait4, which also gives its resource use.
+    #[allow(clippy::zombie_processes)]
     let mut child = bin()
         .current_dir(dir)
         .args(["run", scene, "--no-scene-outputs", "--json"])
@@ -472,4 +476,71 @@ fn estimates_match_measured_time_on_the_bundled_scenes() {
         );
     }
     eprintln!("{}", report.join("\n"));
+}
+
+#[test]
+fn a_map_built_in_slices_is_the_unsliced_one_and_a_set_flag_stops_it_keeping_nothing() {
+    use leidenfrost::chain::{ChainParams, ImpactConfig, Numerics, run_impact};
+    use leidenfrost::error::Error;
+    use leidenfrost::world::response::{MapSet, MapSpec, ResponseMap};
+    use std::sync::atomic::AtomicBool;
+    // Both policies and steppers: slicing (to look at the stop flag) changes no step.
+    for (numerics, hot) in [
+        (Numerics::default(), true),
+        (Numerics::default(), false),
+        (
+            Numerics {
+                policy: leidenfrost::chain::StepPolicy::Adaptive,
+                ..Numerics::default()
+            },
+            true,
+        ),
+    ] {
+        let spec = MapSpec {
+            params: ChainParams::default(),
+            hot,
+            numerics,
+            points: 5,
+            speed_range: [0.05, 2.0],
+        };
+        let map = ResponseMap::build_until(&spec, Some(&AtomicBool::new(false))).unwrap();
+        for (p, v) in map.points.iter().zip(spec.speeds().unwrap()) {
+            let r = run_impact(&ImpactConfig::from_speed(spec.params, numerics, v, hot))
+                .unwrap()
+                .result;
+            let release = (2.0 * spec.params.gravity * r.rebound_height).sqrt();
+            assert_eq!(
+                (p.release_speed.to_bits(), p.contact_time.to_bits()),
+                (release.to_bits(), r.contact_time.to_bits()),
+                "{v} m/s"
+            );
+        }
+    }
+    // A set flag: Interrupted, and the cache holds nothing (neither whole nor partial).
+    let d = temp("map-stop");
+    let spec = MapSpec {
+        params: ChainParams::default(),
+        hot: true,
+        numerics: Numerics::default(),
+        points: 50,
+        speed_range: [0.05, 2.0],
+    };
+    let stop = AtomicBool::new(true);
+    let e = ResponseMap::cached_until(&d, &spec, Some(&stop)).unwrap_err();
+    assert!(matches!(e, Error::Interrupted(_)), "{e}");
+    assert!(!e.is_bad_input());
+    let masses = [0.9e-3, 1.75e-3];
+    let e = MapSet::load_until(Some(&d), &spec, &masses, Some(&stop)).unwrap_err();
+    assert!(e.to_string().contains("interrupted"), "{e}");
+    assert!(listing(&d).is_empty(), "{:?}", listing(&d));
+    // A temporary of a dead writer (pid 999999) is removed by the next store; the map is kept.
+    let stale = d.join(format!(".map-{}.json.999999.1.partial", spec.key()));
+    std::fs::write(&stale, "half a map").unwrap();
+    let small = MapSpec { points: 4, ..spec };
+    ResponseMap::cached(&d, &small).unwrap();
+    assert_eq!(
+        listing(&d),
+        [format!("map-{}.json", small.key())],
+        "the stale partial removed"
+    );
 }
