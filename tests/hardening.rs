@@ -276,7 +276,11 @@ fn work_of_hours_is_refused_unless_confirmed() {
     )
     .unwrap();
     let e = refused(&d, &["run", "long.toml"]);
-    assert!(e.contains("estimated") && e.contains("h:"), "{e}");
+    // 1e11 world steps: days (the world step's fixed cost counted, issue 19).
+    assert!(
+        e.contains("estimated") && (e.contains("h:") || e.contains("days:")),
+        "{e}"
+    );
     assert_eq!(
         listing(&d),
         ["long.toml"],
