@@ -282,7 +282,11 @@ fn work_of_hours_is_refused_unless_confirmed() {
     )
     .unwrap();
     let e = refused(&d, &["run", "long.toml"]);
-    assert!(e.contains("estimated") && e.contains("h:"), "{e}");
+    // 1e11 world steps: days (the world step's fixed cost counted, issue 19).
+    assert!(
+        e.contains("estimated") && (e.contains("h:") || e.contains("days:")),
+        "{e}"
+    );
     assert_eq!(
         listing(&d),
         ["long.toml"],
@@ -366,3 +370,5 @@ fn arrays_of_the_wrong_length_and_starts_beyond_the_model_are_refused_by_key() {
 mod inputs;
 #[path = "hostile/outputs.rs"]
 mod outputs;
+#[path = "hostile/writes.rs"]
+mod writes;

@@ -170,13 +170,16 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
     if a.list {
         return list(&a, &plan, &statuses);
     }
-    let estimate: f64 = plan
-        .members
-        .iter()
-        .zip(&statuses)
-        .filter(|(m, s)| shard.holds(m.id) && !matches!(s, Status::Complete(_)))
-        .map(|(m, _)| leidenfrost::world::cost::run(&m.scene, m.scene.fidelity, m.scene.duration))
-        .sum();
+    let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
+    // Each member's stepping, and each response map to build once.
+    let estimate = leidenfrost::world::cost::runs(
+        plan.members
+            .iter()
+            .zip(&statuses)
+            .filter(|(m, s)| shard.holds(m.id) && !matches!(s, Status::Complete(_)))
+            .map(|(m, _)| (&m.scene, m.scene.fidelity, m.scene.duration, 1.0)),
+        Some(&cache_dir),
+    );
     super::confirm("the shard's members", estimate, a.yes)?;
     // The expanded plan goes to DIR/plan.json: never over the plan or its scene.
     let plan_path = a.out.join("plan.json");
@@ -185,7 +188,6 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         // (A directory still to be created holds no input.)
         plan_out.check("--out", &plan_path)?;
     }
-    let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
     // Refuse before any work: a member of another plan or a corrupt one would be overwritten
     // or merged wrongly.
     for (m, s) in plan.members.iter().zip(&statuses) {
@@ -249,7 +251,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         if !done {
             // Interrupted (the exit code says so): the member is incomplete, and `out`, dropped,
             // removes it.
-            eprintln!(
+            super::say::err!(
                 "interrupted during member {}: {} members run, {} were complete; run the same \
                  command again to resume",
                 m.id,
@@ -265,7 +267,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         write_json(&tmp.join("member.json"), &manifest)?;
         out.commit()?;
         ran.push(m.id);
-        eprintln!(
+        super::say::err!(
             "member {} complete ({:.2} s)",
             m.id,
             t0.elapsed().as_secs_f64()
@@ -290,7 +292,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
                 skipped.len()
             )
         },
-    );
+    )?;
     Ok(())
 }
 
@@ -310,7 +312,11 @@ fn run_member(m: &Member, dir: &Path, opts: &RunOptions) -> Result<bool> {
     let summary = {
         let mut observers: Vec<&mut dyn Observer> =
             vec![&mut tracks, &mut impacts, &mut deaths, &mut sampler];
-        sim::run(&m.scene, opts, &mut observers)?
+        match sim::run(&m.scene, opts, &mut observers) {
+            // Stopped in the response map's build: interrupted before its first step.
+            Err(Error::Interrupted(_)) => return Ok(false),
+            r => r?,
+        }
     };
     tracks.finish()?;
     impacts.finish()?;
@@ -385,7 +391,7 @@ fn list(a: &EnsembleArgs, plan: &Plan, statuses: &[Status]) -> Result<()> {
             );
         }
         t + &format!("{done} of {} complete", plan.members.len())
-    });
+    })?;
     Ok(())
 }
 
@@ -560,7 +566,7 @@ pub fn merge(a: MergeArgs) -> Result<()> {
         .filter(|i| !found.contains_key(i))
         .collect();
     if !missing.is_empty() {
-        eprintln!(
+        super::say::err!(
             "warning: {} of {} members are not complete and not merged: {:?}",
             missing.len(),
             planned.len(),
@@ -633,7 +639,7 @@ pub fn merge(a: MergeArgs) -> Result<()> {
                 }
             )
         },
-    );
+    )?;
     Ok(())
 }
 
