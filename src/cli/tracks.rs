@@ -508,33 +508,6 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
             s
         }
     };
-    let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
-    {
-        // Before any work: each evaluation is a run of the scene for --duration.
-        let search = KickSearch {
-            grid: a.grid,
-            iterations: a.iterations,
-            repeats: a.repeats,
-            ..KickSearch::default()
-        };
-        let fidelity = a.fidelity.unwrap_or(sc.fidelity);
-        super::confirm(
-            &format!(
-                "the calibration (about {} evaluations of --grid, --iterations and --repeats, \
-                 each a {} run of --duration at fidelity {})",
-                search.evaluations(),
-                leidenfrost::world::cost::human(leidenfrost::world::cost::stepping(
-                    &sc, fidelity, a.duration
-                )),
-                fidelity.name()
-            ),
-            leidenfrost::world::cost::runs(
-                [(&sc, fidelity, a.duration, search.evaluations() as f64)],
-                Some(&cache_dir),
-            ),
-            a.yes,
-        )?;
-    }
     let units = Units {
         metres_per_pixel: a.metres_per_pixel,
         fps: a.fps,
@@ -554,6 +527,27 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         fps: KickSearch::default().fps,
     };
     search.validate()?;
+    let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
+    {
+        // Before any work: each evaluation is a run of the scene for --duration.
+        let fidelity = a.fidelity.unwrap_or(sc.fidelity);
+        super::confirm(
+            &format!(
+                "the calibration (about {} evaluations of --grid, --iterations and --repeats, \
+                 each a {} run of --duration at fidelity {})",
+                search.evaluations(),
+                leidenfrost::world::cost::human(leidenfrost::world::cost::stepping(
+                    &sc, fidelity, a.duration
+                )),
+                fidelity.name()
+            ),
+            leidenfrost::world::cost::runs(
+                [(&sc, fidelity, a.duration, search.evaluations() as f64)],
+                Some(&cache_dir),
+            ),
+            a.yes,
+        )?;
+    }
     let (video_tracks, _): (Tracks, Format) = read_tracks(&a.video_tracks, &units)?;
     stats.arena = Arena::BoundingBox;
     let name = a.video_tracks.display().to_string();

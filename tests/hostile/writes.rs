@@ -294,10 +294,17 @@ fn seconds_in(line: &str) -> f64 {
 #[test]
 fn work_that_grows_with_the_input_is_announced_or_refused_maps_included() {
     let d = temp("estimates");
-    // Maps of 10 000 speeds at 64 masses: hours of chain impacts before the first step.
+    // Maps of 10 000 speeds at 64 masses of an N = 801 chain: hours of chain impacts before the
+    // first step.
     slow_map_scene(&d, 10_000, 64);
+    let slow = std::fs::read_to_string(d.join("scene.toml")).unwrap();
+    std::fs::write(
+        d.join("scene.toml"),
+        slow.replace("[model]\n", "[model]\nn = 801\n"),
+    )
+    .unwrap();
     std::fs::write(d.join("v.csv"), TRACKS_CSV).unwrap();
-    let refused_cases: [&[&str]; 5] = [
+    let refused_cases: [&[&str]; 4] = [
         &["run", "scene.toml", "--cache-dir", "cache"],
         &["map-error", "scene.toml", "--cache-dir", "cache"],
         &[
@@ -305,20 +312,6 @@ fn work_that_grows_with_the_input_is_announced_or_refused_maps_included() {
             "scene.toml",
             "--out",
             "frames",
-            "--cache-dir",
-            "cache",
-        ],
-        // Every evaluation of the fit runs fig1a.toml at its own (chain) detail.
-        &[
-            "calibrate-kicks",
-            "--video-tracks",
-            "v.csv",
-            "--metres-per-pixel",
-            "1e-3",
-            "--fps",
-            "100",
-            "--scene",
-            FIG1A,
             "--cache-dir",
             "cache",
         ],
@@ -362,8 +355,8 @@ fn work_that_grows_with_the_input_is_announced_or_refused_maps_included() {
     .expect("announced");
     let s = seconds_in(&line);
     assert!((300.0..3600.0).contains(&s), "{line}");
-    // Maps of 10 000 speeds at two masses: minutes before the 2 s run, announced.
-    slow_map_scene(&d, 10_000, 2);
+    // Maps of 10 000 speeds at three masses: minutes before the 2 s run, announced.
+    slow_map_scene(&d, 10_000, 3);
     let line = announced(
         &d,
         &["run", "scene.toml", "--cache-dir", "cache2"],
@@ -389,6 +382,27 @@ fn work_that_grows_with_the_input_is_announced_or_refused_maps_included() {
     )
     .expect("announced");
     assert!(line.contains("evaluations"), "{line}");
+    // Every evaluation of the fit runs fig1a.toml at its own (chain) detail: half an hour,
+    // announced.
+    let line = announced(
+        &d,
+        &[
+            "calibrate-kicks",
+            "--video-tracks",
+            "v.csv",
+            "--metres-per-pixel",
+            "1e-3",
+            "--fps",
+            "100",
+            "--scene",
+            FIG1A,
+            "--cache-dir",
+            "cache2",
+        ],
+        Duration::from_secs(20),
+    )
+    .expect("announced");
+    assert!(line.contains("fidelity chain"), "{line}");
 }
 
 /// `run ... --json`: its wall time and its CPU time (user and system) [s].

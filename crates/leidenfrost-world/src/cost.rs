@@ -39,17 +39,19 @@ const SPHERE_STEP_SECONDS: f64 = 1.5e-6;
 /// over 30 s, 7.5 on crowd.toml).
 const IMPACTS_PER_SPHERE_SECOND: f64 = 8.0;
 
-/// Wall time per mass and chain step [s] (measured: 4 to 8 ns implicit at N = 201 to 801,
-/// 12 ns explicit at N = 201).
+/// Wall time per mass and chain step [s] (implicit: the default hot 3.5 cm impact, 5 936 steps
+/// at N = 201, takes 4.7 ms in the criterion benchmark on an idle machine, 0.8 us a step; a
+/// map's impacts, 0.02 to 3 m/s, 2.7 ms each; explicit: 12 ns at N = 201).
 fn per_mass_step(stepper: Stepper) -> f64 {
     match stepper {
-        Stepper::Implicit => 6e-9,
+        Stepper::Implicit => 3e-9,
         Stepper::Explicit => 10e-9,
     }
 }
 
-/// Wall time of a chain step whatever N (measured: about 1 us at N = 51) [s].
-const CHAIN_STEP_SECONDS: f64 = 0.3e-6;
+/// Wall time of a chain step whatever N [s] (with [`per_mass_step`], 0.7 us a step at
+/// N = 201: the benchmark's 0.8 us, a map impact's 0.45 us).
+const CHAIN_STEP_SECONDS: f64 = 0.1e-6;
 
 /// Setting a run up, per sphere: placement, rapier bodies (measured: 0.03 to 0.08 s for
 /// crowd.toml's 500) [s].
@@ -64,7 +66,7 @@ pub fn impacts(n: usize) -> f64 {
 /// (the contact and the flight to the end test, about a Hertz contact time and two
 /// milliseconds, at the step the chain will take: the given `dt` or the automatic one) times N
 /// masses at [`per_mass_step`], and [`CHAIN_STEP_SECONDS`] each. Measured at N = 201, 0.02 to
-/// 3 m/s: 10.4 to 6 ms simulated, 5 500 to 8 800 steps, 4 to 8 ms of wall time (the chain's
+/// 3 m/s: 10.4 to 6 ms simulated, 5 500 to 8 800 steps, 2 to 5 ms of wall time on an idle core (the chain's
 /// contact time and 1 to 3 ms).
 pub fn impact(params: &ChainParams, numerics: &Numerics, speed: f64) -> f64 {
     let speed = speed.max(1e-3);
