@@ -356,3 +356,5 @@ fn arrays_of_the_wrong_length_and_starts_beyond_the_model_are_refused_by_key() {
     )
     .unwrap();
 }
+#[path = "hostile/ensembles.rs"]
+mod ensembles;

@@ -7,23 +7,31 @@
 //! - `members/NNNNN/`: one complete member: `scene.toml` (the member's scene), `tracks.csv`,
 //!   `impacts.csv`, `deaths.csv`, `summary.json` (the run's summary and track statistics, with
 //!   nothing that depends on the machine) and, written last, `member.json` (the manifest row:
-//!   member, parameters, seed, scene hash, crate version, status, wall time).
+//!   member, parameters, seed, scene hash, crate version, status, wall time, and the size and
+//!   SHA-256 of every other file: what makes the member complete, `ensemble::member_state`).
+//! - `members/.NNNNN.lock`: the lock of a member being run, held by the one process running it
+//!   (so that concurrent runs of the same or overlapping shards run each member once) and removed
+//!   by it; one left by a killed process is not held and is taken over by the next run.
 //! - `members/.NNNNN.<pid>-<n>.partial`: a member being run, renamed to `NNNNN` when complete;
-//!   one left by a killed run is removed when the member is run again (`Outputs::check_new_dir`).
+//!   one left by a killed run is removed by the next run of the member, under the member's lock.
 
 use super::print;
 use leidenfrost::analysis::tracks::StatsOptions;
 use leidenfrost::error::{Error, Result, check_count};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::table::CsvStream;
-use leidenfrost::world::ensemble::{self, Member, Plan, Shard};
+use leidenfrost::world::ensemble::{
+    self, MEMBER_FILES, Manifest, Member, MemberState, Plan, PlanRecord, SUMMARY_COLUMNS, Shard,
+    TRACK_COLUMNS,
+};
 use leidenfrost::world::sim::{
     self, DeathRow, ImpactRow, MAX_THREADS, Observer, RunOptions, TrackRow, TrackSampler,
 };
 use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
 
 /// Version written into every member's manifest; `merge` refuses a mix.
 const VERSION: &str = env!("CARGO_PKG_VERSION");
@@ -58,24 +66,13 @@ pub struct EnsembleArgs {
     json: bool,
 }
 
-/// What a member directory holds when complete.
-#[derive(Debug, PartialEq)]
-enum Status {
-    Complete(Value),
-    Pending,
-    /// Run from another scene than the plan's member (the plan changed).
-    Foreign(String),
-    Corrupt(String),
-}
-
-impl Status {
-    fn name(&self) -> &'static str {
-        match self {
-            Status::Complete(_) => "complete",
-            Status::Pending => "pending",
-            Status::Foreign(_) => "foreign",
-            Status::Corrupt(_) => "corrupt",
-        }
+/// The name of a member's state in `--list`.
+fn state_name(s: &MemberState) -> &'static str {
+    match s {
+        MemberState::Complete(_) => "complete",
+        MemberState::Pending => "pending",
+        MemberState::Foreign(_) => "foreign",
+        MemberState::Corrupt(_) => "corrupt",
     }
 }
 
@@ -83,54 +80,117 @@ fn members_dir(out: &Path) -> PathBuf {
     out.join("members")
 }
 
-/// The status of `member` in the ensemble directory `out`.
-fn status(out: &Path, member: &Member) -> Status {
-    let dir = members_dir(out).join(ensemble::member_dir_name(member.id));
-    if !dir.exists() {
-        return Status::Pending;
-    }
-    let manifest = dir.join("member.json");
-    let m = match read_json(&manifest) {
-        Ok(m) => m,
-        Err(why) => return Status::Corrupt(why),
-    };
-    match m.get("scene_sha256").and_then(Value::as_str) {
-        Some(h) if h == member.scene_sha256 => {}
-        Some(h) => {
-            return Status::Foreign(format!(
-                "{} was run from a scene with SHA-256 {h}, the plan's member {} has {}",
-                dir.display(),
-                member.id,
-                member.scene_sha256
-            ));
-        }
-        None => return Status::Corrupt(format!("{}: no scene_sha256", manifest.display())),
-    }
-    if m.get("status").and_then(Value::as_str) != Some("complete") {
-        return Status::Corrupt(format!(
-            "{}: status is not \"complete\"",
-            manifest.display()
-        ));
-    }
-    Status::Complete(m)
+/// The state of `member` in the ensemble directory `out`.
+fn status(out: &Path, member: &Member) -> MemberState {
+    ensemble::member_state(&members_dir(out), member.id, &member.scene_sha256)
 }
 
-fn read_json(path: &Path) -> std::result::Result<Value, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    match serde_json::from_str::<Value>(&text) {
-        Ok(v @ Value::Object(_)) => Ok(v),
-        Ok(_) => Err(format!("{}: not a JSON object", path.display())),
-        Err(e) => Err(format!("{}: {e}", path.display())),
+/// Holds a member's lock file, `members/.NNNNN.lock`, locked (`flock` on Unix) by the one
+/// process that runs the member; removed, still locked, when dropped. A process that dies
+/// releases the lock with it, so a lock file left behind is not held: the next run of the member
+/// takes it over (and removes it when done).
+struct MemberLock {
+    path: PathBuf,
+    _file: std::fs::File,
+}
+
+impl Drop for MemberLock {
+    fn drop(&mut self) {
+        // Removed while still held: a process that opened it meanwhile sees, once it holds the
+        // lock, that the path names another file (or none) and opens the path again.
+        let _ = std::fs::remove_file(&self.path);
     }
+}
+
+/// A member's lock: held by this process, or by another one (its process id, as it wrote it).
+enum Lock {
+    Held(MemberLock),
+    Busy(String),
+}
+
+/// Takes the lock of member `id` in `members` without waiting.
+fn lock_member(members: &Path, id: usize) -> Result<Lock> {
+    use std::io::Write;
+    let path = members.join(format!(".{}.lock", ensemble::member_dir_name(id)));
+    loop {
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| Error::io(&path, e))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let holder = std::fs::read_to_string(&path).unwrap_or_default();
+                return Ok(Lock::Busy(holder.trim().to_string()));
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(&path, e)),
+        }
+        // Its last holder may have removed the file between our open and our lock: then this
+        // lock is of a file nobody else will open; take the one at the path now.
+        if same_file(&file, &path) {
+            file.set_len(0).map_err(|e| Error::io(&path, e))?;
+            write!(file, "{}", std::process::id()).map_err(|e| Error::io(&path, e))?;
+            return Ok(Lock::Held(MemberLock { path, _file: file }));
+        }
+    }
+}
+
+/// Whether the open `file` is the file now at `path`.
+fn same_file(file: &std::fs::File, path: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (file.metadata(), std::fs::metadata(path)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        // A file open here cannot be removed by another process.
+        let _ = file;
+        path.exists()
+    }
+}
+
+/// Removes what killed runs of member `id` left in `members` (`.NNNNN.<pid>-<n>.partial`),
+/// whatever their process: called with the member's lock held, so no live run is writing one.
+fn remove_partials(members: &Path, id: usize) {
+    let prefix = format!(".{}.", ensemble::member_dir_name(id));
+    let Ok(entries) = std::fs::read_dir(members) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with(&prefix) && name.contains(".partial") {
+            let p = e.path();
+            if p.is_dir() {
+                let _ = std::fs::remove_dir_all(&p);
+            } else {
+                let _ = std::fs::remove_file(&p);
+            }
+        }
+    }
+}
+
+/// Whether `name` (an entry of `members/`) is a member's lock or partial directory.
+fn is_bookkeeping(name: &str) -> bool {
+    name.starts_with('.') && (name.ends_with(".partial") || name.ends_with(".lock"))
+}
+
+/// The params of `m` as a JSON object.
+fn params_map(m: &Member) -> Map<String, Value> {
+    m.params
+        .iter()
+        .map(|(k, v)| (k.clone(), serde_json::to_value(v).unwrap_or(Value::Null)))
+        .collect()
 }
 
 fn params_json(m: &Member) -> Value {
-    Value::Object(
-        m.params
-            .iter()
-            .map(|(k, v)| (k.clone(), serde_json::to_value(v).unwrap_or(Value::Null)))
-            .collect(),
-    )
+    Value::Object(params_map(m))
 }
 
 /// `plan.json`: the expanded plan, the reference `merge` checks members against.
@@ -145,7 +205,7 @@ fn plan_json(plan: &Plan) -> Value {
     })
 }
 
-/// A member as `plan.json` and its manifest (`member.json`) describe it.
+/// A member as `plan.json` describes it.
 fn member_json(m: &Member) -> Value {
     json!({
         "member": m.id,
@@ -155,6 +215,19 @@ fn member_json(m: &Member) -> Value {
         "seed": m.seed,
         "scene_sha256": m.scene_sha256,
     })
+}
+
+/// What a run of a shard did, for its report.
+#[derive(Default)]
+struct Report {
+    /// Members this process ran.
+    ran: Vec<usize>,
+    /// Members complete before it started.
+    skipped: Vec<usize>,
+    /// Members another process (running the same members at the same time) completed.
+    elsewhere: Vec<usize>,
+    /// Whether a signal stopped it.
+    interrupted: bool,
 }
 
 pub fn ensemble(a: EnsembleArgs) -> Result<()> {
@@ -172,53 +245,44 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
             "a directory (this is a file)",
         ));
     }
-    let statuses: Vec<Status> = plan.members.iter().map(|m| status(&a.out, m)).collect();
     if a.list {
+        let statuses: Vec<MemberState> = plan.members.iter().map(|m| status(&a.out, m)).collect();
         return list(&a, &plan, &statuses);
     }
-    let estimate: f64 = plan
-        .members
+    let mine: Vec<&Member> = plan.members.iter().filter(|m| shard.holds(m.id)).collect();
+    let statuses: Vec<MemberState> = mine.iter().map(|m| status(&a.out, m)).collect();
+    let estimate: f64 = mine
         .iter()
         .zip(&statuses)
-        .filter(|(m, s)| shard.holds(m.id) && !matches!(s, Status::Complete(_)))
+        .filter(|(_, s)| !matches!(s, MemberState::Complete(_)))
         .map(|(m, _)| leidenfrost::world::cost::run(&m.scene, m.scene.fidelity, m.scene.duration))
         .sum();
     super::confirm("the shard's members", estimate, a.yes)?;
     // Refuse before any work: a member of another plan or a corrupt one would be overwritten
     // or merged wrongly.
-    for (m, s) in plan.members.iter().zip(&statuses) {
-        if !shard.holds(m.id) {
-            continue;
-        }
-        match s {
-            Status::Foreign(why) => {
-                return Err(Error::invalid(
-                    "--out",
-                    a.out.display(),
-                    &format!(
-                        "a directory of this plan's members ({why}; the plan changed: use a \
-                         new --out directory)"
-                    ),
-                ));
-            }
-            Status::Corrupt(why) => {
-                return Err(Error::invalid(
-                    "--out",
-                    a.out.display(),
-                    &format!(
-                        "a directory of complete members ({why}; remove that member's directory \
-                         to have it run again)"
-                    ),
-                ));
-            }
-            _ => {}
-        }
+    for s in &statuses {
+        refuse_unusable(&a.out, s)?;
+    }
+    let plan_text =
+        serde_json::to_string_pretty(&plan_json(&plan)).expect("JSON serialises") + "\n";
+    if plan_text.len() as u64 > ensemble::MAX_PLAN_JSON {
+        return Err(Error::invalid(
+            &a.plan.display().to_string(),
+            format!("a plan.json of {} bytes", plan_text.len()),
+            &format!(
+                "a plan whose expansion (DIR/plan.json, which merge reads back) is at most {} \
+                 bytes: fewer members or shorter values",
+                ensemble::MAX_PLAN_JSON
+            ),
+        ));
     }
     let members = members_dir(&a.out);
     std::fs::create_dir_all(&members).map_err(|e| Error::io(&members, e))?;
     let mut plan_out = Outputs::new();
     let plan_path = a.out.join("plan.json");
-    plan_out.write(&plan_path, |tmp| write_json(tmp, &plan_json(&plan)))?;
+    plan_out.write(&plan_path, |tmp| {
+        std::fs::write(tmp, &plan_text).map_err(|e| Error::io(tmp, e))
+    })?;
     plan_out.commit()?;
     let interrupt = super::progress::interrupt_flag();
     let opts = RunOptions {
@@ -233,49 +297,93 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         ),
     };
     let started = Instant::now();
-    let (mut ran, mut skipped) = (Vec::new(), Vec::new());
-    for (m, s) in plan.members.iter().zip(&statuses) {
-        if !shard.holds(m.id) {
-            continue;
-        }
-        if matches!(s, Status::Complete(_)) {
-            skipped.push(m.id);
-            continue;
-        }
-        let target = members.join(ensemble::member_dir_name(m.id));
-        let mut out = Outputs::new();
-        // Also removes what a killed run of this member left (its process is gone).
-        out.check_new_dir("member directory", &target)?;
-        let tmp = out.reserve(&target);
-        std::fs::create_dir(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let t0 = Instant::now();
-        let done = run_member(m, &tmp, &opts)?;
-        if !done {
-            // Interrupted (the exit code says so): the member is incomplete, and `out`, dropped,
-            // removes it.
-            eprintln!(
-                "interrupted during member {}: {} members run, {} were complete; run the same \
-                 command again to resume",
-                m.id,
-                ran.len(),
-                skipped.len()
-            );
+    let mut report = Report::default();
+    // Members another process holds: left to it, then waited for.
+    let mut busy = Vec::new();
+    for (m, s) in mine.iter().zip(&statuses) {
+        if interrupt.load(Ordering::SeqCst) {
+            report.interrupted = true;
             break;
         }
-        let mut manifest = member_json(m);
-        manifest["version"] = json!(VERSION);
-        manifest["status"] = json!("complete");
-        manifest["wall_seconds"] = json!(t0.elapsed().as_secs_f64());
-        write_json(&tmp.join("member.json"), &manifest)?;
-        out.commit()?;
-        ran.push(m.id);
+        if matches!(s, MemberState::Complete(_)) {
+            report.skipped.push(m.id);
+            continue;
+        }
+        match lock_member(&members, m.id)? {
+            Lock::Held(lock) => run_locked(&a.out, m, lock, &opts, &mut report)?,
+            Lock::Busy(holder) => {
+                eprintln!(
+                    "member {} is being run by another process ({}); left to it",
+                    m.id,
+                    if holder.is_empty() {
+                        "process id not known yet".to_string()
+                    } else {
+                        format!("process {holder}")
+                    }
+                );
+                busy.push(*m);
+            }
+        }
+        if report.interrupted {
+            break;
+        }
+    }
+    // Wait for the members other processes are running: once one is let go, it is complete
+    // (or, if that process died or was stopped, run here).
+    if !busy.is_empty() && !report.interrupted {
         eprintln!(
-            "member {} complete ({:.2} s)",
-            m.id,
-            t0.elapsed().as_secs_f64()
+            "waiting for {} members run by other processes: {:?}",
+            busy.len(),
+            busy.iter().map(|m| m.id).collect::<Vec<_>>()
         );
     }
+    for m in busy {
+        if report.interrupted {
+            break;
+        }
+        loop {
+            if interrupt.load(Ordering::SeqCst) {
+                report.interrupted = true;
+                break;
+            }
+            match lock_member(&members, m.id)? {
+                Lock::Held(lock) => {
+                    run_locked(&a.out, m, lock, &opts, &mut report)?;
+                    break;
+                }
+                Lock::Busy(_) => std::thread::sleep(Duration::from_millis(100)),
+            }
+        }
+    }
     let wall = started.elapsed().as_secs_f64();
+    let done: std::collections::BTreeSet<usize> = report
+        .ran
+        .iter()
+        .chain(&report.skipped)
+        .chain(&report.elsewhere)
+        .copied()
+        .collect();
+    let pending: Vec<usize> = mine
+        .iter()
+        .map(|m| m.id)
+        .filter(|id| !done.contains(id))
+        .collect();
+    if report.interrupted {
+        eprintln!(
+            "interrupted: {} members run, {} were complete, {} not complete {:?}; run the same \
+             command again to resume",
+            report.ran.len(),
+            report.skipped.len() + report.elsewhere.len(),
+            pending.len(),
+            pending
+        );
+    }
+    let Report {
+        ran,
+        skipped,
+        elsewhere,
+        interrupted,
+    } = report;
     print(
         a.json,
         json!({
@@ -283,17 +391,120 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
             "members": plan.members.len(),
             "ran": ran,
             "skipped": skipped,
+            "run_elsewhere": elsewhere,
+            "pending": pending,
+            "interrupted": interrupted,
             "wall_seconds": wall,
         }),
         || {
-            format!(
-                "shard {shard} of {} members: ran {} ({:?}), skipped {} complete, in {wall:.2} s",
+            let mut t = format!(
+                "shard {shard} of {} members: ran {} ({:?}), skipped {} complete",
                 plan.members.len(),
                 ran.len(),
                 ran,
                 skipped.len()
-            )
+            );
+            if !elsewhere.is_empty() {
+                t += &format!(
+                    ", {} run by another process ({elsewhere:?})",
+                    elsewhere.len()
+                );
+            }
+            if interrupted {
+                t += &format!(
+                    ", interrupted with {} not complete ({pending:?})",
+                    pending.len()
+                );
+            }
+            t + &format!(", in {wall:.2} s")
         },
+    );
+    Ok(())
+}
+
+/// Refuses a member of another plan or a corrupt one (bad input: the directory is not this
+/// plan's, or a member in it was changed).
+fn refuse_unusable(out: &Path, s: &MemberState) -> Result<()> {
+    match s {
+        MemberState::Foreign(why) => Err(Error::invalid(
+            "--out",
+            out.display(),
+            &format!(
+                "a directory of this plan's members ({why}; the plan changed: use a new --out \
+                 directory)"
+            ),
+        )),
+        MemberState::Corrupt(why) => Err(Error::invalid(
+            "--out",
+            out.display(),
+            &format!(
+                "a directory of complete members ({why}; remove that member's directory to have \
+                 it run again)"
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Runs member `m` into `out`, holding its `lock`: unless another process completed it
+/// meanwhile (looked at again, under the lock). Interrupted, it leaves nothing and says so in
+/// `report`.
+fn run_locked(
+    out: &Path,
+    m: &Member,
+    lock: MemberLock,
+    opts: &RunOptions,
+    report: &mut Report,
+) -> Result<()> {
+    let s = status(out, m);
+    refuse_unusable(out, &s)?;
+    if matches!(s, MemberState::Complete(_)) {
+        report.elsewhere.push(m.id);
+        return Ok(());
+    }
+    let members = members_dir(out);
+    remove_partials(&members, m.id);
+    let target = members.join(ensemble::member_dir_name(m.id));
+    let mut staged = Outputs::new();
+    staged.check_new_dir("member directory", &target)?;
+    let tmp = staged.reserve(&target);
+    std::fs::create_dir(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    let t0 = Instant::now();
+    if !run_member(m, &tmp, opts)? {
+        // Interrupted (the exit code says so): `staged`, dropped, removes the incomplete member.
+        eprintln!("interrupted during member {}", m.id);
+        report.interrupted = true;
+        return Ok(());
+    }
+    let mut files = BTreeMap::new();
+    for name in MEMBER_FILES {
+        let path = tmp.join(name);
+        let record = ensemble::file_record(&path).map_err(|e| Error::io(&path, e))?;
+        files.insert(name.to_string(), record);
+    }
+    let manifest = Manifest {
+        member: m.id,
+        point: m.point,
+        replicate: m.replicate,
+        params: params_map(m),
+        seed: m.seed,
+        scene_sha256: m.scene_sha256.clone(),
+        version: VERSION.to_string(),
+        status: "complete".to_string(),
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        files,
+    };
+    write_json(
+        &tmp.join("member.json"),
+        &serde_json::to_value(&manifest).expect("the manifest serialises"),
+    )?;
+    staged.commit()?;
+    drop(lock);
+    report.ran.push(m.id);
+    eprintln!(
+        "member {} complete ({:.2} s)",
+        m.id,
+        t0.elapsed().as_secs_f64()
     );
     Ok(())
 }
@@ -355,25 +566,29 @@ fn run_member(m: &Member, dir: &Path, opts: &RunOptions) -> Result<bool> {
     Ok(true)
 }
 
-fn list(a: &EnsembleArgs, plan: &Plan, statuses: &[Status]) -> Result<()> {
+fn list(a: &EnsembleArgs, plan: &Plan, statuses: &[MemberState]) -> Result<()> {
     let rows: Vec<Value> = plan
         .members
         .iter()
         .zip(statuses)
         .map(|(m, s)| {
-            json!({
+            let mut row = json!({
                 "member": m.id,
                 "point": m.point,
                 "replicate": m.replicate,
                 "params": params_json(m),
                 "seed": m.seed,
-                "status": s.name(),
-            })
+                "status": state_name(s),
+            });
+            if let MemberState::Foreign(why) | MemberState::Corrupt(why) = s {
+                row["problem"] = json!(why);
+            }
+            row
         })
         .collect();
     let done = statuses
         .iter()
-        .filter(|s| matches!(s, Status::Complete(_)))
+        .filter(|s| matches!(s, MemberState::Complete(_)))
         .count();
     print(a.json, json!({ "members": rows, "complete": done }), || {
         let mut t = format!("member point replicate status   {}\n", plan.axes.join(" "));
@@ -384,7 +599,7 @@ fn list(a: &EnsembleArgs, plan: &Plan, statuses: &[Status]) -> Result<()> {
                 m.id,
                 m.point,
                 m.replicate,
-                s.name(),
+                state_name(s),
                 vals.join(" ")
             );
         }
@@ -417,70 +632,29 @@ pub struct MergeArgs {
     json: bool,
 }
 
-/// The summary fields merged, in column order; `tracks.*` from the track statistics.
-const SUMMARY_COLUMNS: [&str; 11] = [
-    "spheres",
-    "duration",
-    "impacts",
-    "mean_bounce_height",
-    "mean_horizontal_speed",
-    "max_horizontal_speed",
-    "resting",
-    "lost",
-    "fractured",
-    "boiled_away",
-    "steps",
-];
-
-const TRACK_COLUMNS: [&str; 10] = [
-    "msd_diffusion",
-    "msd_short_exponent",
-    "msd_long_exponent",
-    "persistence_time",
-    "green_kubo_diffusion",
-    "speed_mean",
-    "speed_median",
-    "speed_p95",
-    "contact_rate",
-    "wall_fraction",
-];
-
 pub fn merge(a: MergeArgs) -> Result<()> {
     let bad = |why: String| Error::invalid("DIR", a.dir.display(), &why);
-    let plan = read_json(&a.dir.join("plan.json"))
+    let plan = PlanRecord::read(&a.dir.join("plan.json"))
         .map_err(|why| bad(format!("an ensemble directory with its plan.json ({why})")))?;
-    let planned: Vec<&Value> = plan
-        .get("members")
-        .and_then(Value::as_array)
-        .map(|v| v.iter().collect())
-        .ok_or_else(|| bad("a plan.json listing its members".into()))?;
-    let axes: Vec<String> = plan
-        .get("axes")
-        .and_then(Value::as_array)
-        .map(|v| {
-            v.iter()
-                .filter_map(|a| a.as_str().map(String::from))
-                .collect()
-        })
-        .ok_or_else(|| bad("a plan.json naming its axes".into()))?;
+    let axes = &plan.axes;
+    let planned = plan.scene_sha256.len();
     let members = members_dir(&a.dir);
-    // Every entry of members/ must be one of the plan's members or a partial one.
+    // Every entry of members/ must be one of the plan's members, a lock or a partial one.
     let mut found = BTreeMap::new();
     if let Ok(entries) = std::fs::read_dir(&members) {
         for e in entries.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') && name.ends_with(".partial") {
+            if is_bookkeeping(&name) {
                 continue;
             }
             let id = name
                 .parse::<usize>()
                 .ok()
-                .filter(|&id| id < planned.len() && ensemble::member_dir_name(id) == name)
+                .filter(|&id| id < planned && ensemble::member_dir_name(id) == name)
                 .ok_or_else(|| {
                     bad(format!(
-                        "members of its plan only ({} is not one of the plan's {} members)",
+                        "members of its plan only ({} is not one of the plan's {planned} members)",
                         e.path().display(),
-                        planned.len()
                     ))
                 })?;
             found.insert(id, e.path());
@@ -488,54 +662,37 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     }
     let mut rows: Vec<(usize, Row)> = Vec::new();
     let mut versions = BTreeMap::<String, usize>::new();
-    for (&id, dir) in &found {
-        let manifest = read_json(&dir.join("member.json"))
-            .map_err(|why| bad(format!("complete members (corrupt member: {why})")))?;
-        let want = planned[id].get("scene_sha256");
-        if manifest.get("scene_sha256") != want || want.is_none() {
-            return Err(bad(format!(
-                "members of its plan only (foreign member: {} was run from another scene than \
-                 the plan's member {id})",
-                dir.display()
-            )));
-        }
-        if manifest.get("status").and_then(Value::as_str) != Some("complete") {
-            return Err(bad(format!(
-                "complete members (corrupt member: {} is not marked complete)",
-                dir.display()
-            )));
-        }
-        let summary = read_json(&dir.join("summary.json"))
-            .map_err(|why| bad(format!("complete members (corrupt member: {why})")))?;
-        let version = manifest
-            .get("version")
-            .and_then(Value::as_str)
-            .unwrap_or("?")
-            .to_string();
-        *versions.entry(version.clone()).or_default() += 1;
+    for &id in found.keys() {
+        // The same definition of complete as `ensemble`'s: the manifest, the summary's numbers
+        // and every file's size and SHA-256.
+        let (manifest, summary) = match ensemble::member_state(&members, id, &plan.scene_sha256[id])
+        {
+            MemberState::Complete(c) => *c,
+            MemberState::Foreign(why) => {
+                return Err(bad(format!(
+                    "members of its plan only (foreign member: {why})"
+                )));
+            }
+            MemberState::Corrupt(why) => {
+                return Err(bad(format!("complete members (corrupt member: {why})")));
+            }
+            // Gone since it was listed (removed meanwhile): not complete.
+            MemberState::Pending => continue,
+        };
+        *versions.entry(manifest.version.clone()).or_default() += 1;
         let mut row = Row::new();
-        for k in ["member", "point", "replicate"] {
-            row.push((k.into(), manifest.get(k).cloned().unwrap_or(Value::Null)));
-        }
-        let params = manifest.get("params").cloned().unwrap_or(Value::Null);
-        for k in &axes {
-            row.push((k.clone(), params.get(k).cloned().unwrap_or(Value::Null)));
-        }
-        row.push(("version".into(), Value::String(version)));
-        row.push((
-            "wall_seconds".into(),
-            manifest.get("wall_seconds").cloned().unwrap_or(Value::Null),
-        ));
-        for k in SUMMARY_COLUMNS {
-            row.push((k.into(), summary.get(k).cloned().unwrap_or(Value::Null)));
-        }
-        let tracks = summary.get("tracks").cloned().unwrap_or(Value::Null);
-        for k in TRACK_COLUMNS {
+        row.push(("member".into(), json!(manifest.member)));
+        row.push(("point".into(), json!(manifest.point)));
+        row.push(("replicate".into(), json!(manifest.replicate)));
+        for k in axes {
             row.push((
-                format!("tracks.{k}"),
-                tracks.get(k).cloned().unwrap_or(Value::Null),
+                k.clone(),
+                manifest.params.get(k).cloned().unwrap_or(Value::Null),
             ));
         }
+        row.push(("version".into(), Value::String(manifest.version)));
+        row.push(("wall_seconds".into(), json!(manifest.wall_seconds)));
+        row.extend(summary.columns);
         rows.push((id, row));
     }
     if versions.len() > 1 && !a.allow_mixed_versions {
@@ -544,14 +701,13 @@ pub fn merge(a: MergeArgs) -> Result<()> {
              them anyway)"
         )));
     }
-    let missing: Vec<usize> = (0..planned.len())
-        .filter(|i| !found.contains_key(i))
-        .collect();
+    let merged: std::collections::BTreeSet<usize> = rows.iter().map(|(id, _)| *id).collect();
+    let missing: Vec<usize> = (0..planned).filter(|i| !merged.contains(i)).collect();
     if !missing.is_empty() {
         eprintln!(
             "warning: {} of {} members are not complete and not merged: {:?}",
             missing.len(),
-            planned.len(),
+            planned,
             missing
         );
     }
@@ -621,7 +777,7 @@ pub fn merge(a: MergeArgs) -> Result<()> {
             format!(
                 "merged {} of {} members ({} points) into {} and {}{}",
                 member_rows.len(),
-                planned.len(),
+                planned,
                 point_rows.len(),
                 table.display(),
                 points_table.display(),

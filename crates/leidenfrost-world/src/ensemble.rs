@@ -19,9 +19,11 @@ use leidenfrost_model::error::{Error, Result};
 pub use leidenfrost_model::grid::Shard;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
+use toml::de::DeTable;
 use toml::{Table, Value};
 
 /// Most members a plan may expand to.
@@ -78,22 +80,21 @@ pub fn load_plan(path: &Path) -> Result<Plan> {
         leidenfrost_model::error::MAX_TEXT_INPUT,
     )?;
     let source = path.display().to_string();
-    let line_of = |key: &str| line_of_key(&text, key);
-    let at = |key: &str| match line_of(key) {
-        Some(l) => format!("{source} line {l}: {key}"),
-        None => format!("{source}: {key}"),
+    let tree = DeTable::parse(&text)
+        .map_err(|e| toml_error(&source, &text, &e, "a TOML plan"))?
+        .into_inner();
+    let table: Table =
+        toml::from_str(&text).map_err(|e| toml_error(&source, &text, &e, "a TOML plan"))?;
+    let pt = PlanText {
+        source: &source,
+        text: &text,
+        tree: &tree,
     };
-    let table: Table = text.parse().map_err(|e: toml::de::Error| {
-        Error::invalid(
-            &source,
-            "(the file)",
-            &format!("a TOML plan: {}", e.message()),
-        )
-    })?;
+    let top = |key: &str| pt.at(pt.top_line(key), key);
     for k in table.keys() {
         if !PLAN_KEYS.contains(&k.as_str()) {
             return Err(Error::invalid(
-                &at(k),
+                &top(k),
                 "(present)",
                 &format!("one of the plan's keys {PLAN_KEYS:?}"),
             ));
@@ -101,10 +102,10 @@ pub fn load_plan(path: &Path) -> Result<Plan> {
     }
     let scene_rel = match table.get("scene") {
         Some(Value::String(s)) => s.clone(),
-        Some(v) => return Err(Error::invalid(&at("scene"), v, "a path (string)")),
+        Some(v) => return Err(Error::invalid(&top("scene"), v, "a path (string)")),
         None => {
             return Err(Error::invalid(
-                &source,
+                &format!("{source} line 1: scene (not given)"),
                 "(no scene)",
                 "a plan naming its base scene: scene = \"fig1a.toml\"",
             ));
@@ -117,66 +118,74 @@ pub fn load_plan(path: &Path) -> Result<Plan> {
     let base_text = leidenfrost_model::error::read_text_limited(
         &scene_path,
         leidenfrost_model::error::MAX_TEXT_INPUT,
-    )?;
-    let base: Table = base_text.parse().map_err(|e: toml::de::Error| {
-        Error::invalid(
-            &scene_path.display().to_string(),
-            "(the file)",
-            &format!("a TOML scene: {}", e.message()),
-        )
+    )
+    .map_err(|e| match e {
+        Error::Input { path, source } => Error::invalid(
+            &top("scene"),
+            format!("{scene_rel:?}"),
+            &format!("a readable scene file (cannot read {path}: {source})"),
+        ),
+        other => other,
     })?;
-    // The base must be a valid scene on its own.
-    parse_scene(&base_text, &scene_path.display().to_string())?;
+    let scene_source = scene_path.display().to_string();
+    // The base must be a valid scene on its own (its messages name its own lines).
+    parse_scene(&base_text, &scene_source)?;
+    let base: Table = toml::from_str(&base_text)
+        .map_err(|e| toml_error(&scene_source, &base_text, &e, "a TOML scene"))?;
+    let base_tree = DeTable::parse(&base_text).ok().map(|t| t.into_inner());
     let plan_seed = match table.get("seed") {
         None => 1,
         Some(Value::Integer(s)) if *s >= 0 => *s as u64,
-        Some(v) => return Err(Error::invalid(&at("seed"), v, "an integer >= 0")),
+        Some(v) => return Err(Error::invalid(&top("seed"), v, "an integer >= 0")),
     };
     let replicates = match table.get("replicates") {
         None => 1,
         Some(Value::Integer(r)) if (1..=MAX_REPLICATES as i64).contains(r) => *r as usize,
         Some(v) => {
             return Err(Error::invalid(
-                &at("replicates"),
+                &top("replicates"),
                 v,
                 &format!("an integer in [1, {MAX_REPLICATES}]"),
             ));
         }
     };
     let set = match table.get("set") {
-        None => Vec::new(),
-        Some(Value::Table(t)) => flatten(t, ""),
-        Some(v) => return Err(Error::invalid(&at("set"), v, "a table of scene keys")),
+        None => Section::default(),
+        Some(Value::Table(t)) => pt.section("[set]", pt.top_line("set"), t, pt.top_table("set")),
+        Some(v) => return Err(Error::invalid(&top("set"), v, "a table of scene keys")),
     };
-    // Parameter points: each a list of (key, value).
-    let (axes, points): (Vec<String>, Vec<Vec<(String, Value)>>) =
+    let mut set_keys = Keys::default();
+    set_keys.add(&pt, None, &set)?;
+    // Parameter points: each a list of (key, value, line).
+    let (axes, points): (Vec<String>, Vec<Vec<Entry>>) =
         match (table.get("grid"), table.get("members")) {
             (Some(_), Some(_)) => {
                 return Err(Error::invalid(
-                    &at("members"),
+                    &top("members"),
                     "(with [grid])",
                     "either a [grid] or a list of [[members]], not both",
                 ));
             }
             (Some(Value::Table(g)), None) => {
-                let axes = flatten(g, "");
-                if axes.is_empty() {
-                    return Err(Error::invalid(&at("grid"), "{}", "at least one axis"));
+                let grid = pt.section("[grid]", pt.top_line("grid"), g, pt.top_table("grid"));
+                Keys::default().add(&pt, Some(&set_keys), &grid)?;
+                if grid.entries.is_empty() {
+                    return Err(Error::invalid(&top("grid"), "{}", "at least one axis"));
                 }
                 let mut values = Vec::new();
-                for (k, v) in &axes {
+                for (k, v, line) in &grid.entries {
                     match v {
                         Value::Array(a) if !a.is_empty() => values.push(a.clone()),
                         Value::Array(_) => {
                             return Err(Error::invalid(
-                                &at(k),
+                                &pt.at(*line, k),
                                 "[]",
                                 "a non-empty array of the values to try",
                             ));
                         }
                         other => {
                             return Err(Error::invalid(
-                                &at(k),
+                                &pt.at(*line, k),
                                 other,
                                 "an array of the values to try",
                             ));
@@ -189,18 +198,18 @@ pub fn load_plan(path: &Path) -> Result<Plan> {
                     .filter(|&n| n <= MAX_MEMBERS)
                     .ok_or_else(|| {
                         Error::invalid(
-                            &at("grid"),
+                            &top("grid"),
                             "(too many combinations)",
                             &format!("at most {MAX_MEMBERS} members"),
                         )
                     })?;
-                let keys: Vec<String> = axes.iter().map(|(k, _)| k.clone()).collect();
+                let keys: Vec<String> = grid.entries.iter().map(|(k, _, _)| k.clone()).collect();
                 let pts = (0..count)
                     .map(|mut i| {
-                        let mut p = vec![(String::new(), Value::Boolean(false)); keys.len()];
+                        let mut p = vec![(String::new(), Value::Boolean(false), 0); keys.len()];
                         for a in (0..keys.len()).rev() {
                             let n = values[a].len();
-                            p[a] = (keys[a].clone(), values[a][i % n].clone());
+                            p[a] = (keys[a].clone(), values[a][i % n].clone(), grid.entries[a].2);
                             i /= n;
                         }
                         p
@@ -208,47 +217,51 @@ pub fn load_plan(path: &Path) -> Result<Plan> {
                     .collect();
                 (keys, pts)
             }
-            (Some(v), None) => return Err(Error::invalid(&at("grid"), v, "a table of axes")),
+            (Some(v), None) => return Err(Error::invalid(&top("grid"), v, "a table of axes")),
             (None, Some(Value::Array(list))) => {
                 if list.is_empty() {
-                    return Err(Error::invalid(&at("members"), "[]", "at least one member"));
+                    return Err(Error::invalid(&top("members"), "[]", "at least one member"));
                 }
                 let mut keys: Vec<String> = Vec::new();
+                let mut known = std::collections::HashSet::new();
                 let mut pts = Vec::new();
                 for (i, m) in list.iter().enumerate() {
+                    let (line, de) = pt.member_entry(i);
                     let Value::Table(t) = m else {
                         return Err(Error::invalid(
-                            &at("members"),
-                            format!("entry {i}"),
+                            &pt.at(line, "members"),
+                            format!("entry {i} ({m})"),
                             "a table of scene keys",
                         ));
                     };
-                    let p = flatten(t, "");
-                    for (k, _) in &p {
-                        if !keys.contains(k) {
+                    let entry = pt.section(&format!("[[members]] entry {i}"), line, t, de);
+                    Keys::default().add(&pt, Some(&set_keys), &entry)?;
+                    for (k, _, _) in &entry.entries {
+                        if known.insert(k.clone()) {
                             keys.push(k.clone());
                         }
                     }
-                    pts.push(p);
+                    pts.push(entry.entries);
                 }
                 (keys, pts)
             }
             (None, Some(v)) => {
-                return Err(Error::invalid(&at("members"), v, "a list of [[members]]"));
+                return Err(Error::invalid(&top("members"), v, "a list of [[members]]"));
             }
             (None, None) => (Vec::new(), vec![Vec::new()]),
         };
-    let seed_given = axes.iter().any(|k| k == "seed") || set.iter().any(|(k, _)| k == "seed");
+    let seed_given =
+        axes.iter().any(|k| k == "seed") || set.entries.iter().any(|(k, _, _)| k == "seed");
     if seed_given && replicates > 1 {
         return Err(Error::invalid(
-            &at("replicates"),
+            &top("replicates"),
             replicates,
             "1 when the plan sets `seed` itself (replicates differ only by their derived seed)",
         ));
     }
     if points.len().saturating_mul(replicates) > MAX_MEMBERS {
         return Err(Error::invalid(
-            &at("replicates"),
+            &top("replicates"),
             replicates,
             &format!("at most {MAX_MEMBERS} members in all"),
         ));
@@ -262,9 +275,10 @@ pub fn load_plan(path: &Path) -> Result<Plan> {
         for (point, params) in points.iter().enumerate() {
             let id = members.len();
             let mut scene_table = base.clone();
-            for (k, v) in set.iter().chain(params) {
-                set_key(&mut scene_table, k, v.clone())
-                    .map_err(|why| Error::invalid(&at(k), v, &format!("a scene key ({why})")))?;
+            for (k, v, line) in set.entries.iter().chain(params) {
+                set_key(&mut scene_table, k, v.clone()).map_err(|why| {
+                    Error::invalid(&pt.at(*line, k), v, &format!("a scene key ({why})"))
+                })?;
             }
             let seed = if seed_given {
                 match scene_table.get("seed") {
@@ -280,31 +294,78 @@ pub fn load_plan(path: &Path) -> Result<Plan> {
             };
             let scene_text = toml::to_string(&scene_table)
                 .map_err(|e| Error::Internal(format!("member scene does not serialise: {e}")))?;
-            // A refusal names the member's key path; report it at the plan's line.
-            let scene = parse_scene(&scene_text, &format!("{source} member {id}")).map_err(
-                |e| match e {
-                    Error::InvalidParameter {
-                        field,
-                        value,
-                        range,
-                    } => {
-                        let path = field.rsplit(": ").next().unwrap_or(&field).to_string();
-                        let key = set
-                            .iter()
-                            .chain(params)
-                            .map(|(k, _)| k.as_str())
-                            .find(|k| *k == path || path.starts_with(&format!("{k}.")))
-                            .unwrap_or(&path);
-                        Error::invalid(
-                            &at(key),
-                            value,
-                            &format!("{range} (member {id}'s scene key {path})"),
-                        )
-                    }
-                    other => other,
+            if scene_text.len() as u64 > leidenfrost_model::error::MAX_TEXT_INPUT {
+                return Err(Error::invalid(
+                    &format!("{source}: member {id}"),
+                    format!("a scene of {} bytes", scene_text.len()),
+                    &format!(
+                        "member scenes of at most {} bytes (what `run` reads)",
+                        leidenfrost_model::error::MAX_TEXT_INPUT
+                    ),
+                ));
+            }
+            // A refusal names the member's key path: report it at the plan's line that sets it,
+            // else at the base scene's line.
+            let member_source = format!("{source} member {id}");
+            let relocate = |field: String| -> String {
+                let path = field
+                    .strip_prefix(&member_source)
+                    .and_then(|rest| rest.split_once(": "))
+                    .map_or(field.as_str(), |(_, p)| p);
+                let path = path.strip_suffix(" (not given)").unwrap_or(path);
+                let inside = |outer: &str, inner: &str| {
+                    inner
+                        .strip_prefix(outer)
+                        .is_some_and(|r| r.starts_with('.') || r.starts_with('['))
+                };
+                let written = set
+                    .entries
+                    .iter()
+                    .chain(params)
+                    .find(|(k, _, _)| path == k || inside(k, path) || inside(path, k));
+                match written {
+                    Some((k, _, line)) if k == path => pt.at(*line, k),
+                    Some((k, _, line)) => format!("{} ({path})", pt.at(*line, k)),
+                    None => match base_tree.as_ref().map(|t| find_line(&base_text, t, path)) {
+                        Some((line, true)) => format!("{scene_source} line {line}: {path}"),
+                        Some((line, false)) => {
+                            format!("{scene_source} line {line}: {path} (not given)")
+                        }
+                        None => format!("{scene_source} line 1: {path} (not given)"),
+                    },
+                }
+            };
+            let scene = parse_scene(&scene_text, &member_source).map_err(|e| match e {
+                Error::InvalidParameter {
+                    field,
+                    value,
+                    range,
+                } => Error::InvalidParameter {
+                    field: relocate(field),
+                    value,
+                    range: format!(
+                        "{range} (in member {id}'s scene: the base scene with the plan's values)"
+                    ),
                 },
-            )?;
-            let mut params = params.clone();
+                Error::UnstableStep {
+                    field,
+                    dt,
+                    limit,
+                    stepper,
+                    context,
+                } => Error::UnstableStep {
+                    field: relocate(field),
+                    dt,
+                    limit,
+                    stepper,
+                    context: format!("{context} (in member {id}'s scene)"),
+                },
+                other => other,
+            })?;
+            let mut params: Vec<(String, Value)> = params
+                .iter()
+                .map(|(k, v, _)| (k.clone(), v.clone()))
+                .collect();
             if !seed_given {
                 params.push(("seed".into(), Value::Integer(seed as i64)));
             }
@@ -329,6 +390,252 @@ pub fn load_plan(path: &Path) -> Result<Plan> {
     })
 }
 
+/// A scene key of a plan: (dotted key, value, line of its key).
+type Entry = (String, Value, usize);
+
+/// A table of scene keys in a plan (`[set]`, `[grid]`, an entry of `[[members]]`), flattened.
+#[derive(Default)]
+struct Section {
+    /// How messages name it: `[set]`, `[grid]`, `[[members]] entry 2`.
+    name: String,
+    /// Every leaf, tables flattened to dotted keys, in sorted key order.
+    entries: Vec<Entry>,
+}
+
+/// A plan's text and its parsed tree (with spans), for messages naming a line and a key.
+struct PlanText<'a> {
+    source: &'a str,
+    text: &'a str,
+    tree: &'a DeTable<'a>,
+}
+
+impl<'a> PlanText<'a> {
+    /// `plan.toml line 7: kicks.fraction`.
+    fn at(&self, line: usize, key: &str) -> String {
+        format!("{} line {line}: {key}", self.source)
+    }
+
+    /// Line of the top-level key `key` (1 if it is not written).
+    fn top_line(&self, key: &str) -> usize {
+        self.tree
+            .get_key_value(key)
+            .map_or(1, |(k, _)| line_at(self.text, k.span().start))
+    }
+
+    fn top_table(&self, key: &str) -> Option<&'a DeTable<'a>> {
+        self.tree.get(key).and_then(|v| v.get_ref().as_table())
+    }
+
+    /// Line and tree of entry `i` of `[[members]]` (or of `members = [...]`).
+    fn member_entry(&self, i: usize) -> (usize, Option<&'a DeTable<'a>>) {
+        let Some(element) = self
+            .tree
+            .get("members")
+            .and_then(|v| v.get_ref().as_array())
+            .and_then(|a| a.get(i))
+        else {
+            return (self.top_line("members"), None);
+        };
+        let mut offset = element.span().start;
+        if element.get_ref().is_table() && element.span().is_empty() {
+            // An array of tables' element starts at its `[[members]]` header: the i-th one.
+            let mut at = 0;
+            let mut seen = 0;
+            for line in self.text.split_inclusive('\n') {
+                let t = line.trim_start();
+                if let Some(rest) = t.strip_prefix("[[")
+                    && rest.split("]]").next().map(str::trim) == Some("members")
+                {
+                    if seen == i {
+                        offset = at + (line.len() - t.len());
+                        break;
+                    }
+                    seen += 1;
+                }
+                at += line.len();
+            }
+        }
+        (line_at(self.text, offset), element.get_ref().as_table())
+    }
+
+    /// The section `name` of table `t` (written at `line`, its tree `de`), flattened.
+    fn section(&self, name: &str, line: usize, t: &Table, de: Option<&DeTable<'_>>) -> Section {
+        let mut entries = Vec::new();
+        self.walk(t, de, "", line, &mut entries);
+        Section {
+            name: name.to_string(),
+            entries,
+        }
+    }
+
+    fn walk(
+        &self,
+        t: &Table,
+        de: Option<&DeTable<'_>>,
+        prefix: &str,
+        line: usize,
+        out: &mut Vec<Entry>,
+    ) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            let (line, sub) = match de.and_then(|d| d.get_key_value(k.as_str())) {
+                Some((dk, dv)) => (line_at(self.text, dk.span().start), dv.get_ref().as_table()),
+                None => (line, None),
+            };
+            match v {
+                Value::Table(sub_table) => self.walk(sub_table, sub, &key, line, out),
+                other => out.push((key, other.clone(), line)),
+            }
+        }
+    }
+}
+
+/// The keys of a section (and the prefixes of dotted ones), to refuse a scene key written twice.
+#[derive(Default)]
+struct Keys<'s> {
+    /// Key -> its line.
+    written: HashMap<&'s str, usize>,
+    /// Each proper dotted prefix of a key (`kicks` of `kicks.fraction`) -> that key and its line.
+    inside: HashMap<&'s str, (&'s str, usize)>,
+}
+
+impl<'s> Keys<'s> {
+    /// Adds the keys of `section`, refusing a key written twice in it (`"kicks.fraction"` and
+    /// `[set.kicks] fraction` are the same key), a key inside another's value (`kicks = 1` and
+    /// `"kicks.fraction"`), a key with an empty part, and any of those against `base` (the
+    /// plan's `[set]` when `section` is a parameter point).
+    fn add(&mut self, pt: &PlanText, base: Option<&Keys<'s>>, section: &'s Section) -> Result<()> {
+        let same = |line: usize, key: &str, other: &str, other_line: usize, in_set: bool| {
+            let range = match (other == key, in_set) {
+                (true, false) => format!(
+                    "a scene key written once in {} (line {other_line} writes it too: a dotted \
+                     key and a table name the same scene key)",
+                    section.name
+                ),
+                (true, true) => format!(
+                    "a scene key of either [set] or {}, not both (line {other_line} writes it \
+                     in [set])",
+                    section.name
+                ),
+                (false, _) => format!(
+                    "keys apart from each other ({other} at line {other_line}{} overlaps {key}: \
+                     one is inside the other; set the table or its keys, not both)",
+                    if in_set { " in [set]" } else { "" }
+                ),
+            };
+            let value = if other == key {
+                "(written twice)"
+            } else {
+                "(a key inside another's value)"
+            };
+            Error::invalid(&pt.at(line, key), value, &range)
+        };
+        for (key, _, line) in &section.entries {
+            let key = key.as_str();
+            if key.split('.').any(str::is_empty) {
+                return Err(Error::invalid(
+                    &pt.at(*line, key),
+                    "(an empty part)",
+                    "a dotted scene key of non-empty names (`\"kicks.fraction\"`)",
+                ));
+            }
+            let prefixes = || key.match_indices('.').map(|(i, _)| &key[..i]);
+            let mut against: Vec<(&Keys, bool)> = vec![(&*self, false)];
+            if let Some(b) = base {
+                against.push((b, true));
+            }
+            for &(keys, in_set) in &against {
+                if let Some(&l) = keys.written.get(key) {
+                    return Err(same(*line, key, key, l, in_set));
+                }
+                if let Some(&(other, l)) = keys.inside.get(key) {
+                    return Err(same(*line, key, other, l, in_set));
+                }
+                for p in prefixes() {
+                    if let Some(&l) = keys.written.get(p) {
+                        return Err(same(*line, key, p, l, in_set));
+                    }
+                }
+            }
+            self.written.insert(key, *line);
+            for p in prefixes() {
+                self.inside.entry(p).or_insert((key, *line));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// 1-based line of byte `offset` of `text`.
+fn line_at(text: &str, offset: usize) -> usize {
+    let end = offset.min(text.len());
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// Where the key path `path` (`plate.radius`, `spheres[1].position`) is written in a scene's
+/// tree: its line and whether the whole path is written (else the line of its deepest written
+/// ancestor, or 1).
+fn find_line(text: &str, tree: &DeTable, path: &str) -> (usize, bool) {
+    let mut table = tree;
+    let mut line = 1;
+    let segs: Vec<&str> = path.split('.').collect();
+    for (n, seg) in segs.iter().enumerate() {
+        let (name, index) = match seg.split_once('[') {
+            Some((n, i)) => (n, i.strip_suffix(']').and_then(|i| i.parse::<usize>().ok())),
+            None => (*seg, None),
+        };
+        let Some((k, mut v)) = table.get_key_value(name) else {
+            return (line, false);
+        };
+        line = line_at(text, k.span().start);
+        if let Some(i) = index {
+            let Some(e) = v.get_ref().as_array().and_then(|a| a.get(i)) else {
+                return (line, false);
+            };
+            v = e;
+            if !v.span().is_empty() {
+                line = line_at(text, v.span().start);
+            }
+        }
+        if n + 1 == segs.len() {
+            return (line, true);
+        }
+        match v.get_ref().as_table() {
+            Some(t) => table = t,
+            None => return (line, false),
+        }
+    }
+    (line, true)
+}
+
+/// A TOML error of `text` (from `source`) as bad input naming the line and what is there.
+fn toml_error(source: &str, text: &str, e: &toml::de::Error, what: &str) -> Error {
+    let message = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    let field = match e.span() {
+        Some(span) => {
+            let line = line_at(text, span.start);
+            let culprit = text
+                .get(span)
+                .map(str::trim)
+                .filter(|s| !s.is_empty() && s.len() <= 80 && !s.contains('\n'));
+            match culprit {
+                Some(c) => format!("{source} line {line}: {c}"),
+                None => format!("{source} line {line}"),
+            }
+        }
+        None => source.to_string(),
+    };
+    Error::invalid(&field, message, what)
+}
+
 /// The first draw of ChaCha8 stream `id` of the plan seed: adding members leaves the others'.
 pub fn member_seed(plan_seed: u64, id: u64) -> u64 {
     let mut rng = ChaCha8Rng::seed_from_u64(plan_seed);
@@ -349,23 +656,6 @@ pub fn member_dir_name(id: usize) -> String {
     format!("{id:05}")
 }
 
-/// `(key, value)` for every leaf of `t`, tables flattened to dotted keys, in sorted key order.
-fn flatten(t: &Table, prefix: &str) -> Vec<(String, Value)> {
-    let mut out = Vec::new();
-    for (k, v) in t {
-        let key = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
-        match v {
-            Value::Table(sub) => out.extend(flatten(sub, &key)),
-            other => out.push((key, other.clone())),
-        }
-    }
-    out
-}
-
 /// Sets the dotted `key` of `t` to `value`, creating tables on the way.
 fn set_key(t: &mut Table, key: &str, value: Value) -> std::result::Result<(), String> {
     let mut parts: Vec<&str> = key.split('.').collect();
@@ -384,24 +674,386 @@ fn set_key(t: &mut Table, key: &str, value: Value) -> std::result::Result<(), St
     Ok(())
 }
 
-/// The first line of `text` that names `key` (its last dotted part) as a key, 1-based.
-fn line_of_key(text: &str, key: &str) -> Option<usize> {
-    let quoted = format!("\"{key}\"");
-    let last = key.rsplit('.').next().unwrap_or(key);
-    let starts_key = |line: &str, k: &str| {
-        line.strip_prefix(k)
-            .is_some_and(|rest| rest.trim_start().starts_with('='))
-    };
-    text.lines()
-        .position(|l| {
-            let l = l.trim_start();
-            starts_key(l, &quoted)
-                || starts_key(l, key)
-                || starts_key(l, last)
-                || l.starts_with(&format!("[{key}]"))
-                || l.starts_with(&format!("[[{key}]]"))
+/// Most bytes of an ensemble directory's `plan.json` (the plan expanded): `ensemble` refuses a
+/// plan that expands to more, and `merge` reads no more.
+pub const MAX_PLAN_JSON: u64 = 128 << 20;
+
+/// Most bytes of a member's `member.json` or `summary.json` read back (the limit of scenes).
+pub const MAX_MEMBER_JSON: u64 = leidenfrost_model::error::MAX_TEXT_INPUT;
+
+/// The files of a complete member besides its manifest, each listed in `member.json` with its
+/// size and SHA-256.
+pub const MEMBER_FILES: [&str; 5] = [
+    "scene.toml",
+    "tracks.csv",
+    "impacts.csv",
+    "deaths.csv",
+    "summary.json",
+];
+
+/// The run summary's fields merged, in column order: counts, then numbers.
+pub const SUMMARY_COUNTS: [&str; 7] = [
+    "spheres",
+    "impacts",
+    "resting",
+    "lost",
+    "fractured",
+    "boiled_away",
+    "steps",
+];
+
+/// The merged summary fields in column order; `tracks.*` ([`TRACK_COLUMNS`]) follow.
+pub const SUMMARY_COLUMNS: [&str; 11] = [
+    "spheres",
+    "duration",
+    "impacts",
+    "mean_bounce_height",
+    "mean_horizontal_speed",
+    "max_horizontal_speed",
+    "resting",
+    "lost",
+    "fractured",
+    "boiled_away",
+    "steps",
+];
+
+/// The track statistics of `summary.json`'s `tracks` object, in column order.
+pub const TRACK_COLUMNS: [&str; 10] = [
+    "msd_diffusion",
+    "msd_short_exponent",
+    "msd_long_exponent",
+    "persistence_time",
+    "green_kubo_diffusion",
+    "speed_mean",
+    "speed_median",
+    "speed_p95",
+    "contact_rate",
+    "wall_fraction",
+];
+
+/// A file as a member's manifest records it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileRecord {
+    /// Size [bytes].
+    pub bytes: u64,
+    /// SHA-256 of the contents, hex.
+    pub sha256: String,
+}
+
+/// The size and SHA-256 of the file at `path`, read in pieces.
+pub fn file_record(path: &Path) -> std::io::Result<FileRecord> {
+    use std::io::Read;
+    let mut file = std::fs::File::open(path)?;
+    let mut hasher = Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    let mut bytes = 0u64;
+    loop {
+        let n = file.read(&mut buf)?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buf[..n]);
+        bytes += n as u64;
+    }
+    let sha256 = hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    Ok(FileRecord { bytes, sha256 })
+}
+
+/// A member's manifest, `member.json`, written last into its directory.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Manifest {
+    /// The member's id [-].
+    pub member: usize,
+    /// Its parameter point [-].
+    pub point: usize,
+    /// Its replicate [-].
+    pub replicate: usize,
+    /// The plan's values of this member, by key.
+    pub params: serde_json::Map<String, serde_json::Value>,
+    /// Its scene's seed [-].
+    pub seed: u64,
+    /// SHA-256 of its scene text, hex.
+    pub scene_sha256: String,
+    /// Crate version that ran it.
+    pub version: String,
+    /// `complete`.
+    pub status: String,
+    /// Wall time of its run [s].
+    pub wall_seconds: f64,
+    /// Every file of [`MEMBER_FILES`] by name, as written.
+    pub files: BTreeMap<String, FileRecord>,
+}
+
+/// Reads the JSON object at `path` (at most `limit` bytes); errors name the file.
+pub fn read_json_object(
+    path: &Path,
+    limit: u64,
+) -> std::result::Result<serde_json::Map<String, serde_json::Value>, String> {
+    let text = leidenfrost_model::error::read_text_limited(path, limit).map_err(|e| match e {
+        Error::Input { source, .. } => format!("{}: {source}", path.display()),
+        Error::InvalidParameter { value, range, .. } => {
+            format!("{}: {value} (expected {range})", path.display())
+        }
+        other => format!("{}: {other}", path.display()),
+    })?;
+    match serde_json::from_str::<serde_json::Value>(&text) {
+        Ok(serde_json::Value::Object(o)) => Ok(o),
+        Ok(_) => Err(format!("{}: not a JSON object", path.display())),
+        Err(e) => Err(format!("{}: {e}", path.display())),
+    }
+}
+
+/// Field `key` of the object `o` read from `path`, of type `T` (`what` says which); errors
+/// name the file and the field.
+fn field<T: serde::de::DeserializeOwned>(
+    o: &serde_json::Map<String, serde_json::Value>,
+    path: &Path,
+    key: &str,
+    what: &str,
+) -> std::result::Result<T, String> {
+    field_named(o, path, key, key, what)
+}
+
+/// [`field`], the field named `shown` in messages (`members[3].member`).
+fn field_named<T: serde::de::DeserializeOwned>(
+    o: &serde_json::Map<String, serde_json::Value>,
+    path: &Path,
+    key: &str,
+    shown: &str,
+    what: &str,
+) -> std::result::Result<T, String> {
+    let v = o
+        .get(key)
+        .ok_or_else(|| format!("{}: {shown} (not given): expected {what}", path.display()))?;
+    serde_json::from_value(v.clone())
+        .map_err(|_| format!("{}: {shown} = {v}: expected {what}", path.display()))
+}
+
+impl Manifest {
+    /// Reads and checks `member.json` at `path`: every field present and of its type.
+    pub fn read(path: &Path) -> std::result::Result<Manifest, String> {
+        let o = read_json_object(path, MAX_MEMBER_JSON)?;
+        let wall_seconds: f64 = field(&o, path, "wall_seconds", "a number of seconds >= 0")?;
+        if !(wall_seconds.is_finite() && wall_seconds >= 0.0) {
+            return Err(format!(
+                "{}: wall_seconds = {wall_seconds}: expected a number of seconds >= 0",
+                path.display()
+            ));
+        }
+        Ok(Manifest {
+            member: field(&o, path, "member", "a member id (an integer >= 0)")?,
+            point: field(&o, path, "point", "a point (an integer >= 0)")?,
+            replicate: field(&o, path, "replicate", "a replicate (an integer >= 0)")?,
+            params: field(&o, path, "params", "an object of the member's values")?,
+            seed: field(&o, path, "seed", "a seed (an integer >= 0)")?,
+            scene_sha256: field(&o, path, "scene_sha256", "a SHA-256 (a string)")?,
+            version: field(&o, path, "version", "a crate version (a string)")?,
+            status: field(&o, path, "status", "\"complete\"")?,
+            wall_seconds,
+            files: field(
+                &o,
+                path,
+                "files",
+                "an object of the member's files, each {\"bytes\", \"sha256\"}",
+            )?,
         })
-        .map(|i| i + 1)
+    }
+}
+
+/// The numbers `merge` takes from a member's `summary.json`, checked: in column order
+/// ([`SUMMARY_COLUMNS`], then `tracks.` and [`TRACK_COLUMNS`]), each a JSON number or null
+/// (no value: a float that was not finite, or track statistics the run was too short for).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// (column, value).
+    pub columns: Vec<(String, serde_json::Value)>,
+}
+
+impl Summary {
+    /// Reads and checks `summary.json` at `path`: counts are integers >= 0, the other run
+    /// numbers finite and >= 0 or null, `tracks` null or an object of finite numbers or nulls.
+    pub fn read(path: &Path) -> std::result::Result<Summary, String> {
+        use serde_json::Value as J;
+        let o = read_json_object(path, MAX_MEMBER_JSON)?;
+        let bad = |key: &str, v: &J, what: &str| {
+            format!("{}: {key} = {v}: expected {what}", path.display())
+        };
+        let mut columns = Vec::new();
+        for key in SUMMARY_COLUMNS {
+            let v = o
+                .get(key)
+                .ok_or_else(|| format!("{}: {key} (not given)", path.display()))?;
+            if SUMMARY_COUNTS.contains(&key) {
+                if v.as_u64().is_none() {
+                    return Err(bad(key, v, "a count (an integer >= 0)"));
+                }
+            } else if !(v.is_null() || v.as_f64().is_some_and(|x| x.is_finite() && x >= 0.0)) {
+                return Err(bad(key, v, "a finite number >= 0 (or null)"));
+            }
+            columns.push((key.to_string(), v.clone()));
+        }
+        let tracks = o
+            .get("tracks")
+            .ok_or_else(|| format!("{}: tracks (not given)", path.display()))?;
+        for key in TRACK_COLUMNS {
+            let v = match tracks {
+                J::Null => &J::Null,
+                J::Object(t) => t
+                    .get(key)
+                    .ok_or_else(|| format!("{}: tracks.{key} (not given)", path.display()))?,
+                other => {
+                    return Err(bad(
+                        "tracks",
+                        other,
+                        "an object of track statistics or null",
+                    ));
+                }
+            };
+            if !(v.is_null() || v.as_f64().is_some_and(f64::is_finite)) {
+                return Err(bad(
+                    &format!("tracks.{key}"),
+                    v,
+                    "a finite number (or null)",
+                ));
+            }
+            columns.push((format!("tracks.{key}"), v.clone()));
+        }
+        Ok(Summary { columns })
+    }
+}
+
+/// What a member's directory in `members/` holds.
+#[derive(Debug)]
+pub enum MemberState {
+    /// Not there (not run, or a run was killed before it completed).
+    Pending,
+    /// Complete: its manifest and summary, checked.
+    Complete(Box<(Manifest, Summary)>),
+    /// Run from another scene than the plan's member (the plan changed).
+    Foreign(String),
+    /// There but not complete as the manifest says (a file missing, changed or cut short).
+    Corrupt(String),
+}
+
+/// The state of member `id` of a plan (its scene's SHA-256 `scene_sha256`) in the ensemble
+/// directory `members`: the one definition of a complete member, for `ensemble` (which skips
+/// it) and `merge` (which merges it). Complete: `NNNNN/member.json` reads, names member `id` and
+/// the plan's scene hash, says `complete`, `summary.json` holds the numbers merged, and every
+/// file of [`MEMBER_FILES`] is listed in the manifest with the size and SHA-256 it has now.
+pub fn member_state(members: &Path, id: usize, scene_sha256: &str) -> MemberState {
+    let dir = members.join(member_dir_name(id));
+    if std::fs::symlink_metadata(&dir).is_err() {
+        return MemberState::Pending;
+    }
+    let path = dir.join("member.json");
+    let m = match Manifest::read(&path) {
+        Ok(m) => m,
+        Err(why) => return MemberState::Corrupt(why),
+    };
+    if m.scene_sha256 != scene_sha256 {
+        return MemberState::Foreign(format!(
+            "{} was run from a scene with SHA-256 {}, the plan's member {id} has {scene_sha256}",
+            dir.display(),
+            m.scene_sha256
+        ));
+    }
+    if m.member != id {
+        return MemberState::Corrupt(format!(
+            "{}: member = {}: expected {id}, the directory's member",
+            path.display(),
+            m.member
+        ));
+    }
+    if m.status != "complete" {
+        return MemberState::Corrupt(format!(
+            "{}: status = {:?}: expected \"complete\"",
+            path.display(),
+            m.status
+        ));
+    }
+    let summary = match Summary::read(&dir.join("summary.json")) {
+        Ok(s) => s,
+        Err(why) => return MemberState::Corrupt(why),
+    };
+    for name in MEMBER_FILES {
+        let file = dir.join(name);
+        let Some(want) = m.files.get(name) else {
+            return MemberState::Corrupt(format!(
+                "{}: files.{name} (not given): expected the record of {}",
+                path.display(),
+                file.display()
+            ));
+        };
+        match file_record(&file) {
+            Ok(got) if got == *want => {}
+            Ok(got) if got.bytes != want.bytes => {
+                return MemberState::Corrupt(format!(
+                    "{}: {} bytes, its manifest says {} (cut short or changed after the member \
+                     completed)",
+                    file.display(),
+                    got.bytes,
+                    want.bytes
+                ));
+            }
+            Ok(_) => {
+                return MemberState::Corrupt(format!(
+                    "{}: its SHA-256 is not the one its manifest records (changed after the \
+                     member completed)",
+                    file.display()
+                ));
+            }
+            Err(e) => return MemberState::Corrupt(format!("{}: {e}", file.display())),
+        }
+    }
+    MemberState::Complete(Box::new((m, summary)))
+}
+
+/// What `merge` takes from `plan.json`: the axes and each member's scene hash, by id.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRecord {
+    /// The varied keys, in column order.
+    pub axes: Vec<String>,
+    /// Each member's scene SHA-256, by id.
+    pub scene_sha256: Vec<String>,
+}
+
+impl PlanRecord {
+    /// Reads and checks `plan.json` at `path` (at most [`MAX_PLAN_JSON`] bytes).
+    pub fn read(path: &Path) -> std::result::Result<PlanRecord, String> {
+        let o = read_json_object(path, MAX_PLAN_JSON)?;
+        let axes: Vec<String> = field(&o, path, "axes", "an array of the plan's keys (strings)")?;
+        let members: Vec<serde_json::Map<String, serde_json::Value>> =
+            field(&o, path, "members", "an array of the plan's members")?;
+        let mut scene_sha256 = Vec::with_capacity(members.len());
+        for (i, m) in members.iter().enumerate() {
+            let id: usize = field_named(
+                m,
+                path,
+                "member",
+                &format!("members[{i}].member"),
+                "a member id",
+            )?;
+            if id != i {
+                return Err(format!(
+                    "{}: members[{i}].member = {id}: expected {i} (members in order)",
+                    path.display()
+                ));
+            }
+            let h: String = field_named(
+                m,
+                path,
+                "scene_sha256",
+                &format!("members[{i}].scene_sha256"),
+                "a SHA-256 (a string)",
+            )?;
+            scene_sha256.push(h);
+        }
+        Ok(PlanRecord { axes, scene_sha256 })
+    }
 }
 
 #[cfg(test)]
