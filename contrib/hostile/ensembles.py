@@ -177,13 +177,18 @@ def race_shards(shards, n_members=8, duration=1.0):
                 args += ["--shard", sh]
             ps.append(spawn(args))
         res = [finish(x) for x in ps]
-        return judge_race(res, out, n_members)
+        if all(shards):
+            want = sorted({i for sh in shards for i in range(n_members) if i % int(sh.split("/")[1]) == int(sh.split("/")[0])})
+        else:
+            want = list(range(n_members))
+        return judge_race(res, out, n_members, want)
 
     return case
 
 
-def judge_race(res, out, n):
-    leftover = members_of(out) != numbered(n)
+def judge_race(res, out, n, want=None):
+    want = list(range(n)) if want is None else want
+    leftover = members_of(out) != [f"{i:05d}" for i in want]
     for code, _, err in res:
         if crashed(code, err):
             return "crash", leftover
@@ -196,7 +201,7 @@ def judge_race(res, out, n):
             return "wrong_exit", leftover
         ran += v.get("ran", [])
     code, _, err = run(["merge", out, "--json"])
-    if sorted(ran) != list(range(n)) or code != 0:
+    if sorted(ran) != want or code != 0:
         # A member run twice (or not at all) and reported as success.
         return "silent", leftover
     return "correct", leftover
@@ -551,7 +556,7 @@ def line_case(body, line, key, whole=False):
 LINES = [
     ("TOML syntax error", SET + '[grid]\n"kicks.fraction" = = [0.1]\n', 6, "kicks.fraction"),
     ("unterminated string", SET + 'fidelity2 = "chain\n', 5, "fidelity2"),
-    ("duplicate TOML key", "seed = 1\n" + SET + "seed = 2\n", 6, "seed"),
+    ("duplicate TOML key", "seed = 1\nseed = 2\n" + SET, 3, "seed"),
     ("duplicate TOML table", SET + "[grid]\nduration = [1.0]\n[grid]\nseed = [1]\n", 7, "grid"),
     ("unknown top-level key", "replicate = 2\n" + SET, 2, "replicate"),
     ("negative seed", "seed = -1\n" + SET, 2, "seed"),

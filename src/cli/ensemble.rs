@@ -757,7 +757,7 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     out.check("--out", &table)?;
     out.check("--out (points)", &points_table)?;
     let member_rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
-    let member_header = member_header(&axes);
+    let member_header = member_header(axes);
     let point_header = point_header(&point_axes, &numeric);
     out.write(&table, |tmp| write_table(tmp, &member_header, &member_rows))?;
     out.write(&points_table, |tmp| {

@@ -622,9 +622,15 @@ fn toml_error(source: &str, text: &str, e: &toml::de::Error, what: &str) -> Erro
     let field = match e.span() {
         Some(span) => {
             let line = line_at(text, span.start);
-            let culprit = text
-                .get(span)
-                .map(str::trim)
+            // The key written on that line (`"kicks.fraction" = = 1`), else the text at the error.
+            let key = text
+                .lines()
+                .nth(line - 1)
+                .and_then(|l| l.split_once('='))
+                .map(|(k, _)| k.trim().trim_matches('"'))
+                .filter(|k| !k.is_empty() && !k.starts_with('['));
+            let culprit = key
+                .or_else(|| text.get(span).map(str::trim))
                 .filter(|s| !s.is_empty() && s.len() <= 80 && !s.contains('\n'));
             match culprit {
                 Some(c) => format!("{source} line {line}: {c}"),
