@@ -691,6 +691,12 @@ impl PlanCase {
                 t += "members = []\n";
             }
         }
+        // A TOML error names the key as written on its line: the last part of a table's key.
+        let leaves: Vec<String> = written
+            .iter()
+            .filter_map(|k| k.rsplit_once('.').map(|(_, leaf)| leaf.to_string()))
+            .collect();
+        written.extend(leaves);
         (t, written)
     }
 }
