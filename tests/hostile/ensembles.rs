@@ -258,7 +258,7 @@ fn a_member_held_by_a_killed_process_is_taken_over_and_its_leftovers_removed() {
     let me = std::process::id();
     std::fs::write(m.join(".00000.lock"), "999999").unwrap();
     for dead in [
-        format!(".00000.999999-0.partial"),
+        ".00000.999999-0.partial".to_string(),
         format!(".00000.{me}-7.partial"),
     ] {
         std::fs::create_dir(m.join(&dead)).unwrap();
@@ -775,7 +775,7 @@ fn check_plan(dir: &Path, case: &PlanCase, n: usize) -> Result<(), TestCaseError
     };
     // Every fourth case through the binary as well: the same verdict, never a panic or an
     // abort; a valid plan's first member run and merged; the plan and its scene untouched.
-    if n % 4 == 0 {
+    if n.is_multiple_of(4) {
         let out = dir.join(format!("out{n}"));
         let o = out_of(&["ensemble", s(&p), "--out", s(&out), "--list", "--json"]);
         let err = String::from_utf8_lossy(&o.stderr);
@@ -783,7 +783,7 @@ fn check_plan(dir: &Path, case: &PlanCase, n: usize) -> Result<(), TestCaseError
         if verdict == 0 {
             let listed: Value = serde_json::from_slice(&o.stdout).unwrap();
             let count = listed["members"].as_array().unwrap().len();
-            let first_quick = text.contains("duration") == false;
+            let first_quick = !text.contains("duration");
             if first_quick && count <= 1000 {
                 let shard = format!("0/{count}");
                 let o = out_of(&["ensemble", s(&p), "--out", s(&out), "--shard", &shard]);
