@@ -366,6 +366,8 @@ fn arrays_of_the_wrong_length_and_starts_beyond_the_model_are_refused_by_key() {
     )
     .unwrap();
 }
+#[path = "hostile/ensembles.rs"]
+mod ensembles;
 #[path = "hostile/inputs.rs"]
 mod inputs;
 #[path = "hostile/outputs.rs"]
