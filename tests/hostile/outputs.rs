@@ -40,31 +40,18 @@ fn tracks_file(d: &Path) -> PathBuf {
     d.join("t.csv")
 }
 
-/// A small ensemble directory `merge` accepts: plan.json and one complete member.
+/// A small ensemble directory `merge` accepts: plan.json and one complete member, run by
+/// `ensemble` itself (fig1a at restitution detail for 0.05 s), so it is complete by the same
+/// definition `merge` checks.
 fn ensemble_dir(d: &Path) -> PathBuf {
+    let plan = write(
+        d,
+        "tiny-plan.toml",
+        &format!("scene = \"{FIG1A}\"\n[set]\nduration = 0.05\nfidelity = \"restitution\"\n"),
+    );
     let e = d.join("ens");
-    let m = e.join("members/00000");
-    std::fs::create_dir_all(&m).unwrap();
-    write(
-        &e,
-        "plan.json",
-        "{\"axes\": [], \"members\": [{\"member\": 0, \"scene_sha256\": \"ab\"}]}\n",
-    );
-    write(
-        &m,
-        "member.json",
-        &format!(
-            "{{\"member\": 0, \"point\": 0, \"replicate\": 0, \"params\": {{}}, \
-             \"scene_sha256\": \"ab\", \"status\": \"complete\", \"version\": \"{}\"}}\n",
-            env!("CARGO_PKG_VERSION")
-        ),
-    );
-    write(&m, "summary.json", "{\"spheres\": 1, \"impacts\": 3}\n");
-    write(
-        &m,
-        "tracks.csv",
-        "t,id,x,y,z,vx,vy,vz\n0,0,0,0,0.03,0,0,0\n",
-    );
+    let o = run_in(d, &["ensemble", s(&plan), "--out", s(&e)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     e
 }
 
