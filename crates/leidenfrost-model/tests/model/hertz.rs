@@ -1,6 +1,6 @@
 //! Hertz's formulas (Supplementary eqs. 1, 4, 5) against values computed by hand.
 
-use leidenfrost::material::{STANDARD_GRAVITY, Sphere, flight_height, impact_speed};
+use leidenfrost_model::material::{STANDARD_GRAVITY, Sphere, flight_height, impact_speed};
 
 const G: f64 = STANDARD_GRAVITY;
 

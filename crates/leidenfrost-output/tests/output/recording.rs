@@ -2,12 +2,11 @@
 //! (`rerun rrd verify`): `LEIDENFROST_RERUN`, `rerun` on PATH, or installed by
 //! `.ci/install-rerun-cli` (see tests/common).
 
-mod common;
-use common::rerun_cli;
+use crate::common::rerun_cli;
 
-use leidenfrost::output::recording::Recorder;
-use leidenfrost::output::recording::inspect::RecordingFile;
-use leidenfrost::world::plate::{Plate, PlateShape};
+use leidenfrost_output::recording::Recorder;
+use leidenfrost_output::recording::inspect::RecordingFile;
+use leidenfrost_world::plate::{Plate, PlateShape};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

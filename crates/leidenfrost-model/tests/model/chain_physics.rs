@@ -1,13 +1,13 @@
 //! The chain model's physics: conservation, limits, the paper's single-impact numbers.
 
-use leidenfrost::chain::{
+use leidenfrost_model::chain::{
     Chain, ChainParams, DEFAULT_ACCURACY, ImpactConfig, ImpactRun, Numerics, StepPolicy, Stepper,
     run_impact,
 };
-use leidenfrost::error::Error;
-use leidenfrost::material::impact_speed;
+use leidenfrost_model::error::Error;
+use leidenfrost_model::material::impact_speed;
 
-fn impact(h: f64, hot: bool) -> leidenfrost::chain::ImpactResult {
+fn impact(h: f64, hot: bool) -> leidenfrost_model::chain::ImpactResult {
     run_impact(&ImpactConfig::new(h, hot))
         .expect("impact runs")
         .result
@@ -314,7 +314,7 @@ fn invalid_parameters_are_refused_with_their_name() {
 /// 3.3 cm, and 5.48 cm, where a late near-miss of the ringing bottom (0.3 um) makes the hot
 /// rebound the most sensitive to the time step of all 40.
 fn sweep_heights(indices: &[usize]) -> Vec<f64> {
-    let all = leidenfrost::studies::SweepPlan::default()
+    let all = leidenfrost_model::studies::SweepPlan::default()
         .heights()
         .unwrap();
     indices.iter().map(|&i| all[i]).collect()
@@ -477,7 +477,7 @@ fn the_level_of_detail_in_n_is_the_smallest_measured_within_the_target() {
             accuracy,
             ..Numerics::default()
         };
-        let choice = leidenfrost::studies::smallest_n(&params, &num, &heights).unwrap();
+        let choice = leidenfrost_model::studies::smallest_n(&params, &num, &heights).unwrap();
         assert_eq!(choice.reference_n, 201);
         // Every candidate below the chosen one misses the target, the chosen one meets it.
         for c in &choice.candidates {
@@ -581,7 +581,7 @@ fn tradeoff_lists_a_step_unstable_at_a_further_height_as_refused() {
     // 7e-6 s is within the stability limit of the gently compressed chain of a 2 mm drop but
     // beyond that of a 10 cm one: the setting is listed as refused, naming the further height's
     // failure, and the run goes on with the others.
-    use leidenfrost::studies::{self, TradeoffPlan, TradeoffSetting};
+    use leidenfrost_model::studies::{self, TradeoffPlan, TradeoffSetting};
     let plan = TradeoffPlan {
         height: 0.002,
         settings: vec![

@@ -1,25 +1,28 @@
 //! Scene files: the bundled scenes load, the spawn placement is deterministic and overlap-free,
 //! and every kind of bad scene is refused with the key and the line named.
 
-use leidenfrost::Error;
-use leidenfrost::chain::{ChainParams, Stepper};
-use leidenfrost::material::Sphere;
-use leidenfrost::world::scene::{
+use leidenfrost_model::Error;
+use leidenfrost_model::chain::{ChainParams, Stepper};
+use leidenfrost_model::material::Sphere;
+use leidenfrost_world::scene::{
     Fidelity, Model, PlateShape, Scene, SphereSpec, load_scene, parse_scene,
 };
 use std::path::Path;
 
 const BUNDLED: [&str; 6] = [
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml"),
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1d_cold.toml"),
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1e_hot.toml"),
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1f_climb.toml"),
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/crowd.toml"),
-    concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/lifetime.toml"),
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/fig1a.toml"),
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/fig1d_cold.toml"),
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/fig1e_hot.toml"),
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/fig1f_climb.toml"),
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/crowd.toml"),
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/lifetime.toml"),
 ];
 
 /// Ensemble plans bundled beside the scenes (`leidenfrost ensemble`).
-const PLANS: [&str; 1] = [concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/ensemble.toml")];
+const PLANS: [&str; 1] = [concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../scenes/ensemble.toml"
+)];
 
 fn load(name: &str) -> Scene {
     let path = BUNDLED
@@ -61,7 +64,7 @@ fn centre_distance(a: [f64; 3], b: [f64; 3]) -> f64 {
 fn every_bundled_scene_loads() {
     // Every scene in the folder is listed here.
     let mut in_folder: Vec<String> =
-        std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes"))
+        std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes"))
             .unwrap()
             .map(|e| e.unwrap().path().to_string_lossy().into_owned())
             .filter(|p| p.ends_with(".toml"))
@@ -75,7 +78,7 @@ fn every_bundled_scene_loads() {
     listed.sort();
     assert_eq!(in_folder, listed);
     for path in PLANS {
-        let plan = leidenfrost::world::ensemble::load_plan(Path::new(path))
+        let plan = leidenfrost_world::ensemble::load_plan(Path::new(path))
             .unwrap_or_else(|e| panic!("{path}: {e}"));
         assert_eq!(plan.members.len(), 4, "{path}");
         assert!(plan.members.iter().all(|m| m.scene.duration <= 5.0));
@@ -95,7 +98,7 @@ fn every_bundled_scene_loads() {
 fn the_lifetime_scene_ages_its_spheres_as_it_says() {
     let s = load("lifetime.toml");
     let a = s.ageing.expect("[ageing]");
-    assert_eq!(a.mass_loss, leidenfrost::bounce::PAPER_MASS_LOSS);
+    assert_eq!(a.mass_loss, leidenfrost_model::bounce::PAPER_MASS_LOSS);
     assert_eq!(a.fracture_mean_impacts, Some(1000.0));
     assert_eq!((s.sphere_count(), s.duration), (30, 600.0));
     assert!(s.plate.hot && s.plate.rim_height >= 0.1);
@@ -279,7 +282,7 @@ fn defaults_are_the_documented_ones() {
     );
     assert_eq!(
         scene.model.numerics(),
-        leidenfrost::chain::Numerics::default()
+        leidenfrost_model::chain::Numerics::default()
     );
 }
 
@@ -313,7 +316,10 @@ position = [0, 0, 0.01]
     assert_eq!(p.ks_factor, 2e4);
     assert_eq!(p.beta_s, 300.0);
     assert_eq!(p.gravity, ChainParams::default().gravity);
-    assert_eq!(p.contact_area, leidenfrost::material::ContactArea::Printed);
+    assert_eq!(
+        p.contact_area,
+        leidenfrost_model::material::ContactArea::Printed
+    );
     let moon = parse_scene(&format!("gravity = 1.62\n{text}"), "moon.toml").unwrap();
     assert_eq!(
         moon.model.chain_params(&moon.sphere, moon.gravity).gravity,

@@ -4,7 +4,7 @@
 // A build without the recording runs the tests that need none; what only those use is idle.
 #![cfg_attr(not(feature = "recording"), allow(dead_code, unused_imports))]
 
-mod common;
+use crate::common;
 
 use std::io::Read;
 use std::os::unix::process::ExitStatusExt;

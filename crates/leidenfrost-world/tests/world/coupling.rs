@@ -1,11 +1,11 @@
 //! The many-sphere world: agreement with `bounce`, rest on a cold plate, momentum in
 //! collisions, no tunnelling, thread independence, the response map's cache.
 
-use leidenfrost::bounce::{BounceConfig, Stop, run_sequence};
-use leidenfrost::chain::{ChainParams, Numerics};
-use leidenfrost::world::response::{MapSource, MapSpec, ResponseMap};
-use leidenfrost::world::scene::{Scene, load_scene, parse_scene};
-use leidenfrost::world::sim::{RunOptions, RunOutput, run_collected};
+use leidenfrost_model::bounce::{BounceConfig, Stop, run_sequence};
+use leidenfrost_model::chain::{ChainParams, Numerics};
+use leidenfrost_world::response::{MapSource, MapSpec, ResponseMap};
+use leidenfrost_world::scene::{Scene, load_scene, parse_scene};
+use leidenfrost_world::sim::{RunOptions, RunOutput, run_collected};
 use std::path::PathBuf;
 
 const G: f64 = 9.8;
@@ -149,10 +149,10 @@ velocity = [-1.0, 0.0, 0.0]
     assert!((py1 - py0).abs() < 1e-5);
     // Vertical momentum changes only by gravity.
     let pz =
-        |a: &leidenfrost::world::sim::TrackRow, b: &leidenfrost::world::sim::TrackRow| a.vz + b.vz;
+        |a: &leidenfrost_world::sim::TrackRow, b: &leidenfrost_world::sim::TrackRow| a.vz + b.vz;
     assert!((pz(&a1, &b1) - (pz(&a0, &b0) - 2.0 * G * t_end)).abs() < 1e-4);
     // Energy does not grow (restitution 0.5).
-    let ke = |a: &leidenfrost::world::sim::TrackRow| a.vx * a.vx + a.vy * a.vy;
+    let ke = |a: &leidenfrost_world::sim::TrackRow| a.vx * a.vx + a.vy * a.vy;
     assert!(ke(&a1) + ke(&b1) < ke(&a0) + ke(&b0));
 }
 
@@ -200,7 +200,7 @@ velocity = [0.0, -1.0, -1.0]
 
 #[test]
 fn tracks_are_identical_on_one_and_two_threads() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/fig1a.toml");
     let mut scene = load_scene(std::path::Path::new(path)).unwrap();
     scene.duration = 2.0;
     let (one, two) = (run_scene(&scene, 1), run_scene(&scene, 2));
@@ -258,16 +258,19 @@ fn a_map_cached_by_another_build_is_not_reused() {
     let key = spec.key();
     assert_eq!(
         key,
-        spec.key_for(leidenfrost::VERSION, leidenfrost::SOURCE_FINGERPRINT)
+        spec.key_for(
+            leidenfrost_model::VERSION,
+            leidenfrost_model::SOURCE_FINGERPRINT
+        )
     );
     assert_eq!(
-        leidenfrost::SOURCE_FINGERPRINT.len(),
+        leidenfrost_model::SOURCE_FINGERPRINT.len(),
         64,
         "a SHA-256 of the model's sources"
     );
     // Another version or other model sources give another key, so another file.
-    let other_version = spec.key_for("0.0.1", leidenfrost::SOURCE_FINGERPRINT);
-    let other_code = spec.key_for(leidenfrost::VERSION, &"0".repeat(64));
+    let other_version = spec.key_for("0.0.1", leidenfrost_model::SOURCE_FINGERPRINT);
+    let other_code = spec.key_for(leidenfrost_model::VERSION, &"0".repeat(64));
     assert!(key != other_version && key != other_code && other_version != other_code);
     // A file left at this build's path by another build (its key inside) is rebuilt.
     let dir = temp_dir("map-foreign");
@@ -316,7 +319,7 @@ fn a_truncated_or_emptied_cache_file_is_rebuilt_with_a_warning() {
             points: map
                 .points
                 .iter()
-                .map(|p| leidenfrost::world::response::MapPoint {
+                .map(|p| leidenfrost_world::response::MapPoint {
                     release_speed: 1e308,
                     ..*p
                 })
@@ -410,9 +413,9 @@ fn zero_gravity_is_refused_with_a_clear_message() {
         e.contains("zero.toml line 1: gravity") && e.contains("fall back"),
         "{e}"
     );
-    let mut cfg = leidenfrost::chain::ImpactConfig::new(0.035, true);
+    let mut cfg = leidenfrost_model::chain::ImpactConfig::new(0.035, true);
     cfg.params.gravity = 0.0;
-    let e = leidenfrost::chain::run_impact(&cfg)
+    let e = leidenfrost_model::chain::run_impact(&cfg)
         .unwrap_err()
         .to_string();
     assert!(e.contains("gravity") && e.contains("(0, 1000]"), "{e}");

@@ -1,10 +1,10 @@
 //! Ageing spheres in the world: mass boiled off per impact, the chain of the smaller sphere,
 //! the maps over mass, the fracture hazard, boiling away.
 
-use leidenfrost::chain::{ImpactConfig, run_impact};
-use leidenfrost::world::response::MapSet;
-use leidenfrost::world::scene::{Scene, parse_scene};
-use leidenfrost::world::sim::{Cause, RunOptions, RunOutput, run_collected};
+use leidenfrost_model::chain::{ImpactConfig, run_impact};
+use leidenfrost_world::response::MapSet;
+use leidenfrost_world::scene::{Scene, parse_scene};
+use leidenfrost_world::sim::{Cause, RunOptions, RunOutput, run_collected};
 use std::path::PathBuf;
 
 fn scene(toml: &str) -> Scene {

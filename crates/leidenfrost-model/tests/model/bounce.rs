@@ -1,16 +1,14 @@
 //! Bounce sequences, the experiments' analysis on simulated data, and the optional physics
-//! (fluctuations, mass loss, screech, alpha calibration).
+//! (fluctuations, mass loss, alpha calibration).
 
-use leidenfrost::analysis::experiment as ex;
-use leidenfrost::analysis::spectrum;
-use leidenfrost::bounce::{BounceConfig, Fluctuations, Sequence, Stop, run_sequence};
-use leidenfrost::chain::ChainParams;
-use leidenfrost::chain::Numerics;
-use leidenfrost::grid::log_space;
-use leidenfrost::output::audio::{SAMPLE_RATE, screech_track};
-use leidenfrost::studies::{self, AlphaPlan};
+use leidenfrost_model::analysis::experiment as ex;
+use leidenfrost_model::bounce::{BounceConfig, Fluctuations, Sequence, Stop, run_sequence};
+use leidenfrost_model::chain::ChainParams;
+use leidenfrost_model::chain::Numerics;
+use leidenfrost_model::grid::log_space;
+use leidenfrost_model::studies::{self, AlphaPlan};
 
-const G: f64 = leidenfrost::material::STANDARD_GRAVITY;
+const G: f64 = leidenfrost_model::material::STANDARD_GRAVITY;
 
 fn sequence(h: f64, hot: bool, bounces: usize) -> Sequence {
     let mut cfg = BounceConfig::new(h, hot);
@@ -138,7 +136,7 @@ fn mass_loss_shrinks_the_sphere_at_constant_density() {
     let (first, last) = (&seq.bounces[0], seq.bounces.last().unwrap());
     let lost = first.mass - last.mass;
     assert!((lost - 19.0 * 1.5e-7).abs() < 1e-15, "lost {lost} kg");
-    let density = |b: &leidenfrost::bounce::Bounce| b.mass / b.diameter.powi(3);
+    let density = |b: &leidenfrost_model::bounce::Bounce| b.mass / b.diameter.powi(3);
     assert!((density(last) / density(first) - 1.0).abs() < 1e-12);
     assert!(last.diameter < first.diameter);
     let cold = {
@@ -150,30 +148,6 @@ fn mass_loss_shrinks_the_sphere_at_constant_density() {
         cold.bounces.last().unwrap().mass,
         first.mass,
         "no boiling on a cold plate"
-    );
-}
-
-#[test]
-fn screech_spectrum_peaks_where_the_gap_does() {
-    let mut cfg = BounceConfig::new(0.035, true);
-    cfg.stop = Stop::Bounces(4);
-    cfg.gap_interval = Some(1.0 / SAMPLE_RATE as f64);
-    let seq = run_sequence(&cfg).unwrap();
-    let total = seq.bounces.last().unwrap().t_out;
-    let track = screech_track(&seq.gaps, total);
-    assert!(track.iter().all(|s| s.abs() <= 0.8 + 1e-12));
-    // Silence in flight: nothing between the first contact's end and the second's start.
-    let (b0, b1) = (&seq.bounces[0], &seq.bounces[1]);
-    let rate = SAMPLE_RATE as f64;
-    let flight = &track[(b0.t_out * rate) as usize + 2..(b1.t_in * rate) as usize - 2];
-    assert!(flight.iter().all(|s| *s == 0.0));
-    let sound = &track[(b1.t_in * rate) as usize..(b1.t_out * rate) as usize];
-    let f = spectrum::dominant_frequency(sound, 1.0 / rate, 500.0).unwrap();
-    assert!((2000.0..=3000.0).contains(&f), "screech peak {f} Hz");
-    let gap_f = b1.gap_frequency.unwrap();
-    assert!(
-        (f / gap_f - 1.0).abs() < 0.1,
-        "sound {f} Hz vs gap {gap_f} Hz"
     );
 }
 

@@ -3,7 +3,7 @@
 // A build without the recording runs the tests that need none; what only those use is idle.
 #![cfg_attr(not(feature = "recording"), allow(dead_code, unused_imports))]
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};

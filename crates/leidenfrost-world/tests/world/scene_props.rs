@@ -8,8 +8,8 @@
 //! restitution (map building is covered elsewhere: 200 chain impacts per case would be minutes).
 //! `PROPTEST_CASES` sets the number of cases (default 5000, about 2 s).
 
-use leidenfrost::world::scene::{Fidelity, parse_scene};
-use leidenfrost::world::sim::{RunOptions, run_collected};
+use leidenfrost_world::scene::{Fidelity, parse_scene};
+use leidenfrost_world::sim::{RunOptions, run_collected};
 use proptest::prelude::*;
 
 #[derive(Clone, Copy, Debug)]
@@ -557,7 +557,7 @@ fn check(case: &Case) -> Result<(), TestCaseError> {
             // kappa = 1e9 N is minutes of work per impact (the command line announces or
             // refuses it), and the chain's extremes have tests of their own.
             let live = scene.fidelity == Fidelity::Chain
-                && leidenfrost::world::cost::chain_impact(&scene) < 0.05;
+                && leidenfrost_world::cost::chain_impact(&scene) < 0.05;
             let opts = RunOptions {
                 fidelity: Some(if live {
                     Fidelity::Chain

@@ -1,0 +1,42 @@
+//! Shared by the test files that check recordings with the rerun CLI.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// The rerun CLI: `LEIDENFROST_RERUN` if set, else `rerun` on PATH, else the one that
+/// `.ci/install-rerun-cli` installs (once) into `~/.cache/leidenfrost-rerun` from the
+/// rerun-sdk wheel. Panics with the reason if none can be had.
+pub fn rerun_cli() -> PathBuf {
+    static CLI: OnceLock<PathBuf> = OnceLock::new();
+    CLI.get_or_init(|| {
+        if let Some(cli) = std::env::var_os("LEIDENFROST_RERUN").filter(|v| !v.is_empty()) {
+            let cli = PathBuf::from(cli);
+            assert!(
+                cli.is_file(),
+                "LEIDENFROST_RERUN={} is not a file",
+                cli.display()
+            );
+            return cli;
+        }
+        if Command::new("rerun")
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+        {
+            return PathBuf::from("rerun");
+        }
+        let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../.ci/install-rerun-cli");
+        let out = Command::new("bash")
+            .arg(script)
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run {script}: {e}"));
+        assert!(
+            out.status.success(),
+            "{script} could not install the rerun CLI (python3 -m pip, rerun-sdk==0.36.3): {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
+    })
+    .clone()
+}

@@ -1,0 +1,7 @@
+//! The world crate's tests: scene files, the coupled rapier world, ageing spheres, and the
+//! property test of hostile scenes. No rerun, no plotters in this binary.
+
+mod ageing;
+mod coupling;
+mod scene;
+mod scene_props;
