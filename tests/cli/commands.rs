@@ -5,39 +5,14 @@
 
 use crate::common;
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-/// The binary with `args`, its response maps cached in a temporary directory (never the user's).
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
-        .args(args)
-        .env("LEIDENFROST_CACHE", temp("cache"))
-        .output()
-        .expect("binary runs")
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("leidenfrost-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
+use crate::support::*;
+use std::process::Command;
 
 #[test]
 fn impact_json_has_the_contract_keys_and_writes_trace_and_plot() {
-    let trace = temp("trace.csv");
-    let plot = temp("fig4c.png");
-    let v = json(&[
+    let trace = temp_file("trace.csv");
+    let plot = temp_file("fig4c.png");
+    let v = ok_json(&[
         "impact",
         "--height",
         "0.035",
@@ -72,7 +47,7 @@ fn impact_json_has_the_contract_keys_and_writes_trace_and_plot() {
 
 #[test]
 fn cold_and_explicit_flags_are_honoured() {
-    let v = json(&["impact", "--cold", "--stepper", "explicit", "--json"]);
+    let v = ok_json(&["impact", "--cold", "--stepper", "explicit", "--json"]);
     assert_eq!(v["hot"], false);
     assert_eq!(v["stepper"], "explicit");
     assert_eq!(v["gap_cycles"], 0);
@@ -89,7 +64,7 @@ fn over_large_step_exits_2_with_a_clear_message() {
 
 #[test]
 fn bad_parameters_exit_2_and_leave_no_file() {
-    let trace = temp("never.csv");
+    let trace = temp_file("never.csv");
     for args in [
         vec!["impact", "--height", "-1"],
         vec!["impact", "--n", "2"],
@@ -151,16 +126,16 @@ fn flags_a_command_would_ignore_are_refused() {
         assert!(out.stdout.is_empty(), "{args:?}");
     }
     // Given where they are used, the same flags are honoured.
-    let v = json(&["impact", "--dt", "1e-6", "--json"]);
+    let v = ok_json(&["impact", "--dt", "1e-6", "--json"]);
     assert_eq!(v["dt"], 1e-6);
     assert_eq!(v["policy"], "fixed");
     for policy in ["adaptive", "fixed"] {
-        let v = json(&["impact", "--policy", policy, "--accuracy", "1e-2", "--json"]);
+        let v = ok_json(&["impact", "--policy", policy, "--accuracy", "1e-2", "--json"]);
         assert_eq!(v["policy"], policy);
         assert!(v["rebound_height"].as_f64().unwrap() > 0.0);
     }
     // The level of detail in N: measured first, reported, and used.
-    let v = json(&["impact", "--n-auto", "--accuracy", "0.05", "--json"]);
+    let v = ok_json(&["impact", "--n-auto", "--accuracy", "0.05", "--json"]);
     let chosen = v["n_choice"]["n"].as_u64().unwrap();
     assert!(chosen < 201 && v["n"].as_u64() == Some(chosen), "{v}");
     // The accuracy target is a relative error now: the old steps-per-transit values are out
@@ -168,7 +143,7 @@ fn flags_a_command_would_ignore_are_refused() {
     let out = run(&["impact", "--accuracy", "10", "--json"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--accuracy"));
-    let v = json(&["converge", "--ns", "11,21", "--json"]);
+    let v = ok_json(&["converge", "--ns", "11,21", "--json"]);
     assert_eq!(v["points"].as_array().unwrap().len(), 2);
 }
 
@@ -209,7 +184,7 @@ fn a_failure_while_writing_exits_1_and_leaves_no_file() {
     // The trace is written (to its temporary file), then the figure cannot be encoded (an
     // extension the image writer does not know; a long name no longer fails: any legal name
     // works): the write fails at run time, and neither output appears.
-    let dir = temp("write-failure");
+    let dir = temp_file("write-failure");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let trace = dir.join("trace.csv");
@@ -236,9 +211,9 @@ fn a_failure_while_writing_exits_1_and_leaves_no_file() {
 
 #[test]
 fn sweep_reports_points_and_equilibrium() {
-    let out = temp("curves.csv");
-    let plot = temp("fig4d.png");
-    let v = json(&[
+    let out = temp_file("curves.csv");
+    let plot = temp_file("fig4d.png");
+    let v = ok_json(&[
         "sweep",
         "--from",
         "0.005",
@@ -275,7 +250,7 @@ fn sweep_reports_points_and_equilibrium() {
 
 #[test]
 fn calibrate_kappa_finds_an_optimum_near_the_papers() {
-    let v = json(&[
+    let v = ok_json(&[
         "calibrate-kappa",
         "--kappa-from",
         "0.2",
@@ -294,7 +269,7 @@ fn calibrate_kappa_finds_an_optimum_near_the_papers() {
 
 #[test]
 fn converge_reports_each_n() {
-    let v = json(&["converge", "--ns", "11,51,101", "--json"]);
+    let v = ok_json(&["converge", "--ns", "11,51,101", "--json"]);
     let pts = v["points"].as_array().unwrap();
     assert_eq!(pts.len(), 3);
     assert_eq!(pts[2]["n"], 101);
@@ -303,8 +278,8 @@ fn converge_reports_each_n() {
 
 #[test]
 fn bounce_output_feeds_analyze_and_bad_contact_files_name_the_line() {
-    let seq = temp("seq.csv");
-    let v = json(&[
+    let seq = temp_file("seq.csv");
+    let v = ok_json(&[
         "bounce",
         "--height",
         "0.02",
@@ -316,9 +291,9 @@ fn bounce_output_feeds_analyze_and_bad_contact_files_name_the_line() {
         seq.to_str().unwrap(),
     ]);
     assert_eq!(v["bounces"].as_array().unwrap().len(), 12);
-    let a = json(&["analyze", "--contacts", seq.to_str().unwrap(), "--json"]);
+    let a = ok_json(&["analyze", "--contacts", seq.to_str().unwrap(), "--json"]);
     assert_eq!(a["contacts"], 12);
-    let bad = temp("bad.csv");
+    let bad = temp_file("bad.csv");
     for (text, needle) in [
         ("t_in,t_out\n0.1,0.2\n0.05,0.06\n", "line 3"),
         ("t_in,t_out\n0.1,0.2\n0.15,0.3\n", "line 3"),
@@ -337,7 +312,7 @@ fn bounce_output_feeds_analyze_and_bad_contact_files_name_the_line() {
 #[cfg(feature = "recording")]
 #[test]
 fn run_writes_its_outputs_and_refuses_bad_scenes() {
-    let scene = temp("mini.toml");
+    let scene = temp_file("mini.toml");
     std::fs::write(
         &scene,
         "duration = 0.5\nfidelity = \"chain\"\n[plate]\nradius = 0.1\nrim_height = 0.1\n\
@@ -346,12 +321,12 @@ fn run_writes_its_outputs_and_refuses_bad_scenes() {
     )
     .unwrap();
     let (tracks, impacts, rrd, png) = (
-        temp("t.csv"),
-        temp("i.csv"),
-        temp("run.rrd"),
-        temp("tracks.png"),
+        temp_file("t.csv"),
+        temp_file("i.csv"),
+        temp_file("run.rrd"),
+        temp_file("tracks.png"),
     );
-    let v = json(&[
+    let v = ok_json(&[
         "run",
         scene.to_str().unwrap(),
         "--json",
@@ -386,7 +361,7 @@ fn run_writes_its_outputs_and_refuses_bad_scenes() {
     assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
     assert!(std::fs::metadata(&rrd).unwrap().len() > 1000);
 
-    let bad = temp("bad.toml");
+    let bad = temp_file("bad.toml");
     for (text, needle) in [
         (
             "duration = 1.0\n[plate]\nradius = 0.1\ncolour = 3\n",
@@ -402,7 +377,7 @@ fn run_writes_its_outputs_and_refuses_bad_scenes() {
         ),
     ] {
         std::fs::write(&bad, text).unwrap();
-        let never = temp("never.csv");
+        let never = temp_file("never.csv");
         let out = run(&[
             "run",
             bad.to_str().unwrap(),
@@ -419,11 +394,11 @@ fn run_writes_its_outputs_and_refuses_bad_scenes() {
 #[cfg(feature = "recording")]
 #[test]
 fn ctrl_c_ends_the_run_with_a_complete_recording_and_exit_130() {
-    let rrd = temp("interrupted.rrd");
-    let tracks = temp("interrupted.csv");
+    let rrd = temp_file("interrupted.rrd");
+    let tracks = temp_file("interrupted.csv");
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
     let child = Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
-        .env("LEIDENFROST_CACHE", temp("cache"))
+        .env("LEIDENFROST_CACHE", temp_file("cache"))
         .args([
             "run",
             scene,
@@ -473,7 +448,10 @@ fn streamed_tables_are_the_tables_of_the_whole_run() {
     use leidenfrost::world::scene::load_scene;
     use leidenfrost::world::sim::{RunOptions, run_collected};
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
-    let (tracks, impacts) = (temp("streamed-tracks.csv"), temp("streamed-impacts.csv"));
+    let (tracks, impacts) = (
+        temp_file("streamed-tracks.csv"),
+        temp_file("streamed-impacts.csv"),
+    );
     let out = run(&[
         "run",
         scene,
@@ -499,7 +477,10 @@ fn streamed_tables_are_the_tables_of_the_whole_run() {
     )
     .unwrap();
     assert!(whole.impacts.len() > 20 && whole.tracks.len() > 1000);
-    let (t_ref, i_ref) = (temp("whole-tracks.csv"), temp("whole-impacts.csv"));
+    let (t_ref, i_ref) = (
+        temp_file("whole-tracks.csv"),
+        temp_file("whole-impacts.csv"),
+    );
     write_csv(&t_ref, &whole.tracks).unwrap();
     write_csv(&i_ref, &whole.impacts).unwrap();
     for (a, b) in [(&tracks, &t_ref), (&impacts, &i_ref)] {

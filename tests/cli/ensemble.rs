@@ -3,50 +3,12 @@
 //! bad plans and directories refused with exit 2 and nothing complete lost. The same sharding
 //! for the impact grids of `sweep` and `calibrate-kappa`.
 
+use crate::support::*;
 use leidenfrost::world::ensemble::load_plan;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-const FIG1A: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
-
-fn leidenfrost(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
-        .args(args)
-        .env_remove("SLURM_ARRAY_TASK_ID")
-        .env_remove("SLURM_ARRAY_TASK_COUNT")
-        .output()
-        .expect("the binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = leidenfrost(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-/// Runs `args`, which must be refused with exit 2; returns stderr.
-fn refused(args: &[&str]) -> String {
-    let o = leidenfrost(args);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    err
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "leidenfrost-ensemble-{name}-{}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// A plan over fig1a at restitution detail: `fractions` kick strengths x `replicates`.
 fn plan(dir: &Path, duration: f64, fractions: &str, replicates: usize) -> PathBuf {
@@ -90,7 +52,7 @@ fn manifest_without_wall(bytes: &[u8]) -> serde_json::Value {
 
 #[test]
 fn members_are_numbered_replicate_slowest_and_more_replicates_append() {
-    let d = temp("order");
+    let d = fresh_dir("order");
     let two = load_plan(&plan(&d, 1.0, "0.1, 0.2, 0.3", 2)).unwrap();
     let four = load_plan(&plan(&d, 1.0, "0.1, 0.2, 0.3", 4)).unwrap();
     assert_eq!(
@@ -122,12 +84,12 @@ fn members_are_numbered_replicate_slowest_and_more_replicates_append() {
 
 #[test]
 fn shards_merge_into_the_unsharded_run_byte_for_byte() {
-    let d = temp("shards");
+    let d = fresh_dir("shards");
     let plan = plan(&d, 1.0, "0.1, 0.3, 0.5", 2);
     let plan = plan.to_str().unwrap();
     let whole = d.join("whole");
-    ok(&["ensemble", plan, "--out", whole.to_str().unwrap()]);
-    ok(&["merge", whole.to_str().unwrap()]);
+    ok_stdout(&["ensemble", plan, "--out", whole.to_str().unwrap()]);
+    ok_stdout(&["merge", whole.to_str().unwrap()]);
     let reference = files(&whole);
     assert_eq!(
         reference
@@ -139,7 +101,7 @@ fn shards_merge_into_the_unsharded_run_byte_for_byte() {
     for n in 1..=3 {
         let out = d.join(format!("split{n}"));
         for k in 0..n {
-            let listed = ok(&[
+            let listed = ok_stdout(&[
                 "ensemble",
                 plan,
                 "--out",
@@ -157,7 +119,7 @@ fn shards_merge_into_the_unsharded_run_byte_for_byte() {
                 .collect();
             assert!(ran.iter().all(|&i| i % n == k), "{ran:?}");
         }
-        ok(&["merge", out.to_str().unwrap()]);
+        ok_stdout(&["merge", out.to_str().unwrap()]);
         let got = files(&out);
         assert_eq!(
             got.keys().collect::<Vec<_>>(),
@@ -234,7 +196,7 @@ fn shards_merge_into_the_unsharded_run_byte_for_byte() {
 
 #[test]
 fn a_killed_member_is_redone_and_complete_ones_are_not() {
-    let d = temp("killed");
+    let d = fresh_dir("killed");
     // Each member long enough to be caught mid-run.
     let plan = plan(&d, 60.0, "0.2, 0.4, 0.6", 1);
     let out = d.join("out");
@@ -280,7 +242,7 @@ fn a_killed_member_is_redone_and_complete_ones_are_not() {
     child.wait().unwrap();
     assert!(!members.join("00001").exists() && partial_of_1());
     let first = std::fs::read(members.join("00000/member.json")).unwrap();
-    let listed = ok(&[
+    let listed = ok_stdout(&[
         "ensemble",
         plan.to_str().unwrap(),
         "--out",
@@ -296,7 +258,7 @@ fn a_killed_member_is_redone_and_complete_ones_are_not() {
         .map(|m| m["status"].as_str().unwrap())
         .collect();
     assert_eq!(status, ["complete", "pending", "pending"]);
-    let again = ok(&[
+    let again = ok_stdout(&[
         "ensemble",
         plan.to_str().unwrap(),
         "--out",
@@ -323,7 +285,7 @@ fn a_killed_member_is_redone_and_complete_ones_are_not() {
 
 #[test]
 fn bad_plans_shards_and_directories_are_refused_and_nothing_complete_is_lost() {
-    let d = temp("bad");
+    let d = fresh_dir("bad");
     let write = |name: &str, text: &str| {
         let p = d.join(name);
         std::fs::write(&p, text).unwrap();
@@ -365,8 +327,8 @@ fn bad_plans_shards_and_directories_are_refused_and_nothing_complete_is_lost() {
         assert!(e.contains("--shard") && e.contains("K/N"), "{e}");
     }
     assert!(!out.exists(), "nothing written on refused input");
-    ok(&["ensemble", &good, "--out", out_s]);
-    ok(&["merge", out_s]);
+    ok_stdout(&["ensemble", &good, "--out", out_s]);
+    ok_stdout(&["merge", out_s]);
     let complete = files(&out);
     // The plan changed under a complete member: refused, the member kept.
     let changed = write(
@@ -378,7 +340,7 @@ fn bad_plans_shards_and_directories_are_refused_and_nothing_complete_is_lost() {
     assert_eq!(files(&out), complete);
     // A foreign member (run from another scene) and a corrupt one: merge refuses, writes nothing.
     let foreign = d.join("foreign");
-    ok(&["ensemble", &changed, "--out", foreign.to_str().unwrap()]);
+    ok_stdout(&["ensemble", &changed, "--out", foreign.to_str().unwrap()]);
     let m1 = out.join("members/00001");
     std::fs::rename(&m1, d.join("kept")).unwrap();
     std::fs::rename(foreign.join("members/00001"), &m1).unwrap();
@@ -407,7 +369,7 @@ fn bad_plans_shards_and_directories_are_refused_and_nothing_complete_is_lost() {
         "{e}"
     );
     let merged_elsewhere = d.join("mixed.csv");
-    ok(&[
+    ok_stdout(&[
         "merge",
         out_s,
         "--allow-mixed-versions",
@@ -437,12 +399,12 @@ fn bad_plans_shards_and_directories_are_refused_and_nothing_complete_is_lost() {
 
 #[test]
 fn sharded_sweep_and_kappa_grids_merge_into_the_unsharded_result() {
-    let d = temp("grids");
+    let d = fresh_dir("grids");
     let sweep = ["sweep", "--from", "0.01", "--to", "0.05", "--points", "4"];
     let whole = d.join("whole.csv");
     let mut args = sweep.to_vec();
     args.extend(["--out", whole.to_str().unwrap(), "--json"]);
-    let whole_json = ok(&args);
+    let whole_json = ok_stdout(&args);
     for n in 1..=3 {
         let parts = d.join(format!("sweep{n}"));
         std::fs::create_dir(&parts).unwrap();
@@ -450,7 +412,7 @@ fn sharded_sweep_and_kappa_grids_merge_into_the_unsharded_result() {
             let shard = format!("{k}/{n}");
             let mut args = sweep.to_vec();
             args.extend(["--shard", &shard, "--parts", parts.to_str().unwrap()]);
-            ok(&args);
+            ok_stdout(&args);
         }
         let merged = d.join(format!("merged{n}.csv"));
         let mut args = sweep.to_vec();
@@ -461,7 +423,7 @@ fn sharded_sweep_and_kappa_grids_merge_into_the_unsharded_result() {
             merged.to_str().unwrap(),
             "--json",
         ]);
-        assert_eq!(ok(&args), whole_json, "N = {n}");
+        assert_eq!(ok_stdout(&args), whole_json, "N = {n}");
         assert_eq!(
             std::fs::read(&merged).unwrap(),
             std::fs::read(&whole).unwrap()
@@ -500,12 +462,12 @@ fn sharded_sweep_and_kappa_grids_merge_into_the_unsharded_result() {
         "3",
         "--json",
     ];
-    let whole = ok(&kappa);
+    let whole = ok_stdout(&kappa);
     let parts = d.join("kappa");
     std::fs::create_dir(&parts).unwrap();
     for k in 0..2 {
         let shard = format!("{k}/2");
-        ok(&[
+        ok_stdout(&[
             "calibrate-kappa",
             "--kappas",
             "3",
@@ -519,5 +481,5 @@ fn sharded_sweep_and_kappa_grids_merge_into_the_unsharded_result() {
     }
     let mut args = kappa.to_vec();
     args.extend(["--parts", parts.to_str().unwrap()]);
-    assert_eq!(ok(&args), whole);
+    assert_eq!(ok_stdout(&args), whole);
 }

@@ -6,51 +6,18 @@
 
 use crate::common;
 
+use crate::support::*;
 use std::io::Read;
 use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const FIG1A: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
-}
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    bin().current_dir(dir).args(args).output().unwrap()
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("leidenfrost-hard-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn listing(d: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(d)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
-
-fn refused(dir: &Path, args: &[&str]) -> String {
-    let o = run_in(dir, args);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
-
 /// Starts `run` on fig1a for 60 s with every output, waits until it is well into the run,
 /// sends `signal`, and returns the exit status and the directory.
 #[cfg(feature = "recording")]
 fn signalled_run(name: &str, signal: i32) -> (std::process::ExitStatus, PathBuf, String) {
-    let d = temp(name);
+    let d = fresh_dir(name);
     let mut child = bin()
         .current_dir(&d)
         .args([
@@ -147,7 +114,7 @@ fn sigterm_and_sighup_end_a_run_with_complete_outputs_marked_interrupted() {
 
 #[test]
 fn a_signal_to_a_command_that_cannot_stop_early_removes_its_temporaries() {
-    let d = temp("sweep-term");
+    let d = fresh_dir("sweep-term");
     let mut child = bin()
         .current_dir(&d)
         .args([
@@ -188,7 +155,7 @@ fn a_closed_pipe_ends_quietly_without_a_panic() {
 #[cfg(feature = "recording")]
 #[test]
 fn leftovers_of_a_killed_run_are_removed_by_the_next_run_of_the_same_outputs() {
-    let d = temp("stale");
+    let d = fresh_dir("stale");
     // A dead process's temporaries (pid 1 never runs leidenfrost; 999999 is beyond pid_max).
     let stale = [
         ".t.csv.999999-0.partial.csv",
@@ -218,25 +185,25 @@ fn leftovers_of_a_killed_run_are_removed_by_the_next_run_of_the_same_outputs() {
 
 #[test]
 fn unbounded_and_ragged_inputs_are_refused_with_the_line() {
-    let d = temp("inputs");
+    let d = fresh_dir("inputs");
     // /dev/zero as a scene: refused after 16 MiB, not read until memory runs out.
-    let e = refused(&d, &["run", "/dev/zero"]);
+    let e = refused_in(&d, &["run", "/dev/zero"]);
     assert!(e.contains("at most 16777216 bytes"), "{e}");
     std::fs::write(d.join("ragged.csv"), "t_in,t_out\n0,0.01\n0.2,0.21,9\n").unwrap();
-    let e = refused(&d, &["analyze", "--contacts", "ragged.csv"]);
+    let e = refused_in(&d, &["analyze", "--contacts", "ragged.csv"]);
     assert!(
         e.contains("ragged.csv line 3") && e.contains("2 fields"),
         "{e}"
     );
     std::fs::write(d.join("huge.csv"), "t_in,t_out\n0,0.01\n1e300,1e301\n").unwrap();
-    let e = refused(&d, &["analyze", "--contacts", "huge.csv"]);
+    let e = refused_in(&d, &["analyze", "--contacts", "huge.csv"]);
     assert!(
         e.contains("huge.csv line 3, column t_in") && e.contains("1e9"),
         "{e}"
     );
     // One flight of 1e5 s sampled every ms would be 1e8 rows: refused, naming the flag.
     std::fs::write(d.join("long.csv"), "t_in,t_out\n0,0.01\n100000,100000.01\n").unwrap();
-    let e = refused(
+    let e = refused_in(
         &d,
         &[
             "analyze",
@@ -254,7 +221,7 @@ fn unbounded_and_ragged_inputs_are_refused_with_the_line() {
 fn line_numbers_of_a_large_contacts_file_are_right_at_its_end() {
     // The counter is incremental (was quadratic): a bad row after 200 000 good ones, and blank
     // lines on the way, is still named by its line.
-    let d = temp("lines");
+    let d = fresh_dir("lines");
     let mut text = String::from("t_in,t_out\n");
     for i in 0..200_000 {
         text += &format!("{}.0,{}.005\n", i, i);
@@ -264,7 +231,7 @@ fn line_numbers_of_a_large_contacts_file_are_right_at_its_end() {
     }
     text += "1.0,1.1\n";
     std::fs::write(d.join("c.csv"), &text).unwrap();
-    let e = refused(&d, &["analyze", "--contacts", "c.csv"]);
+    let e = refused_in(&d, &["analyze", "--contacts", "c.csv"]);
     assert!(
         e.contains(&format!("c.csv line {}", text.lines().count())),
         "{e}"
@@ -273,15 +240,15 @@ fn line_numbers_of_a_large_contacts_file_are_right_at_its_end() {
 
 #[test]
 fn work_of_hours_is_refused_unless_confirmed() {
-    let d = temp("cost");
-    let e = refused(&d, &["bounce", "--bounces", "10000000"]);
+    let d = fresh_dir("cost");
+    let e = refused_in(&d, &["bounce", "--bounces", "10000000"]);
     assert!(e.contains("estimated") && e.contains("--yes"), "{e}");
     std::fs::write(
         d.join("long.toml"),
         "duration = 1e5\nworld_step = 1e-6\n[[spheres]]\nposition = [0, 0, 0.03]\n[output]\ntracks = \"t.csv\"\n",
     )
     .unwrap();
-    let e = refused(&d, &["run", "long.toml"]);
+    let e = refused_in(&d, &["run", "long.toml"]);
     // 1e11 world steps: days (the world step's fixed cost counted, issue 19).
     assert!(
         e.contains("estimated") && (e.contains("h:") || e.contains("days:")),

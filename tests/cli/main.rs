@@ -5,4 +5,5 @@ mod commands;
 mod common;
 mod ensemble;
 mod hardening;
+mod support;
 mod tracks;

@@ -5,51 +5,18 @@
 
 use crate::common;
 
+use crate::support::*;
 use leidenfrost::analysis::tracks::read::{Units, read_tracks};
 use leidenfrost::analysis::tracks::{Arena, StatsOptions};
 use leidenfrost::world::calibrate::{KickSearch, calibrate_kicks, simulated_stats};
 use leidenfrost::world::scene::{Kicks, parse_scene};
 use leidenfrost::world::sim::RunOptions;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
-        .args(args)
-        .env(
-            "LEIDENFROST_CACHE",
-            std::env::temp_dir().join("leidenfrost-tracks-cache"),
-        )
-        .output()
-        .expect("binary runs")
-}
-
-fn ok_json(args: &[&str]) -> serde_json::Value {
-    let out = bin(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("leidenfrost-tracks-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-const FIG1A: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/fig1a.toml");
+use std::path::Path;
+use std::process::Command;
 
 #[test]
 fn trackpy_output_of_run_gives_the_statistics_of_the_native_tracks() {
-    let d = temp_dir("roundtrip");
+    let d = fresh_dir("roundtrip");
     let (native, trackpy) = (d.join("native.csv"), d.join("trackpy.csv"));
     let common = [
         "run",
@@ -170,7 +137,7 @@ fn discs_where_the_truth_says(
 
 #[test]
 fn a_rendered_video_decodes_with_the_discs_where_the_truth_puts_them() {
-    let d = temp_dir("render");
+    let d = fresh_dir("render");
     let (truth, pngs) = (d.join("truth.csv"), d.join("frames"));
     let camera = [
         "--fps",
@@ -261,7 +228,7 @@ fn a_rendered_video_decodes_with_the_discs_where_the_truth_puts_them() {
 
 #[test]
 fn bad_tracks_files_are_refused_naming_line_and_column_and_nothing_is_written() {
-    let d = temp_dir("bad");
+    let d = fresh_dir("bad");
     let plot = d.join("stats.png");
     let cases: [(&str, &[&str]); 6] = [
         (
@@ -292,7 +259,7 @@ fn bad_tracks_files_are_refused_naming_line_and_column_and_nothing_is_written() 
     for (k, (text, needles)) in cases.iter().enumerate() {
         let f = d.join(format!("bad{k}.csv"));
         std::fs::write(&f, text).unwrap();
-        let out = bin(&[
+        let out = run(&[
             "tracks",
             s(&f),
             "--metres-per-pixel",
@@ -312,7 +279,7 @@ fn bad_tracks_files_are_refused_naming_line_and_column_and_nothing_is_written() 
     // Positions in pixels without a scale are refused too.
     let f = d.join("bad0.csv");
     std::fs::write(&f, "frame,particle,x,y\n0,0,1,2\n").unwrap();
-    let out = bin(&["tracks", s(&f)]);
+    let out = run(&["tracks", s(&f)]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("metres per pixel"));
     let names: Vec<_> = std::fs::read_dir(&d)
@@ -383,7 +350,7 @@ drop_height = [0.01, 0.04]
 #[cfg(feature = "recording")]
 #[test]
 fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
-    let d = temp_dir("rrd");
+    let d = fresh_dir("rrd");
     let (truth, frames, rrd) = (d.join("truth.csv"), d.join("frames"), d.join("run.rrd"));
     let camera = [
         "--fps",
@@ -440,7 +407,7 @@ fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
         String::from_utf8_lossy(&out.stderr)
     );
     // Without the recording, the video tracks have nowhere to go.
-    let refused = bin(&[
+    let refused = run(&[
         "run",
         FIG1A,
         "--no-scene-outputs",

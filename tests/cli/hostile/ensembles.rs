@@ -6,42 +6,6 @@ use super::*;
 use proptest::prelude::*;
 use serde_json::Value;
 
-/// The binary, with no Slurm array in its environment.
-fn ens() -> Command {
-    let mut c = bin();
-    c.env_remove("SLURM_ARRAY_TASK_ID")
-        .env_remove("SLURM_ARRAY_TASK_COUNT");
-    c
-}
-
-fn out_of(args: &[&str]) -> Output {
-    ens().args(args).output().unwrap()
-}
-
-/// Runs `args`, which must succeed; its stdout as JSON.
-fn ok_json(args: &[&str]) -> Value {
-    let o = out_of(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    serde_json::from_slice(&o.stdout).unwrap()
-}
-
-/// Runs `args`, which must be refused with exit 2 (no panic); returns stderr.
-fn no(args: &[&str]) -> String {
-    let o = out_of(args);
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 fn ids(v: &Value, key: &str) -> Vec<u64> {
     v[key]
         .as_array()
@@ -119,7 +83,7 @@ fn partial_of(out: &Path, id: usize) -> bool {
 }
 
 fn spawn_json(args: &[&str]) -> std::process::Child {
-    ens()
+    bin()
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -147,7 +111,7 @@ fn each_once(reports: &[Value], n: usize) {
 
 #[test]
 fn concurrent_runs_of_the_same_or_overlapping_shards_run_each_member_once() {
-    let d = temp("ens-race");
+    let d = fresh_dir("ens-race");
     let p = quick(&d, 8, 10.0);
     // Two processes started at once on the same shard (all members), three times over.
     for round in 0..3 {
@@ -204,7 +168,7 @@ fn concurrent_runs_of_the_same_or_overlapping_shards_run_each_member_once() {
 
 #[test]
 fn a_member_held_by_a_killed_process_is_taken_over_and_its_leftovers_removed() {
-    let d = temp("ens-takeover");
+    let d = fresh_dir("ens-takeover");
     // Member 0 slow (live chain impacts), member 1 quick.
     let p = timed(&d, &[(20.0, true), (0.5, false)]);
     let out = d.join("out");
@@ -274,7 +238,7 @@ fn a_member_held_by_a_killed_process_is_taken_over_and_its_leftovers_removed() {
 #[test]
 fn an_interrupted_ensemble_says_so_in_its_json_and_leaves_no_partial_member() {
     for (signal, code) in [(libc::SIGINT, 130), (libc::SIGTERM, 143)] {
-        let d = temp(&format!("ens-int{signal}"));
+        let d = fresh_dir(&format!("ens-int{signal}"));
         let p = timed(&d, &[(0.3, false), (20.0, true), (0.3, false)]);
         let out = d.join("out");
         let mut c = spawn_json(&["ensemble", s(&p), "--out", s(&out), "--json"]);
@@ -293,7 +257,7 @@ fn an_interrupted_ensemble_says_so_in_its_json_and_leaves_no_partial_member() {
 
 #[test]
 fn a_key_written_twice_in_either_spelling_is_refused_naming_it() {
-    let d = temp("ens-dup");
+    let d = fresh_dir("ens-dup");
     let out = d.join("out");
     let set = "[set]\nduration = 0.2\nfidelity = \"restitution\"\n";
     // (plan body, the key named, its line)
@@ -334,7 +298,7 @@ fn a_key_written_twice_in_either_spelling_is_refused_naming_it() {
     ];
     for (i, (body, key, line)) in cases.iter().enumerate() {
         let p = plan(&d, &format!("dup{i}.toml"), body);
-        let e = no(&["ensemble", s(&p), "--out", s(&out)]);
+        let e = refused(&["ensemble", s(&p), "--out", s(&out)]);
         // Named at one of its lines, the other line in the reason.
         assert!(
             e.contains(&format!("dup{i}.toml line"))
@@ -342,7 +306,7 @@ fn a_key_written_twice_in_either_spelling_is_refused_naming_it() {
                 && e.contains(line),
             "case {i}: {e}"
         );
-        let e = no(&["ensemble", s(&p), "--out", s(&out), "--list"]);
+        let e = refused(&["ensemble", s(&p), "--out", s(&out), "--list"]);
         assert!(e.contains(key), "{e}");
     }
     assert!(!out.exists());
@@ -350,7 +314,7 @@ fn a_key_written_twice_in_either_spelling_is_refused_naming_it() {
 
 #[test]
 fn a_member_missing_or_changed_file_is_not_complete_for_ensemble_nor_merge() {
-    let d = temp("ens-complete");
+    let d = fresh_dir("ens-complete");
     let p = quick(&d, 2, 0.5);
     let out = d.join("out");
     ok_json(&["ensemble", s(&p), "--out", s(&out), "--json"]);
@@ -390,9 +354,9 @@ fn a_member_missing_or_changed_file_is_not_complete_for_ensemble_nor_merge() {
         let listed = ok_json(&["ensemble", s(&p), "--out", s(&out), "--list", "--json"]);
         assert_eq!(listed["complete"], 1, "{file}: {listed}");
         assert_eq!(listed["members"][1]["status"], "corrupt");
-        let e = no(&["ensemble", s(&p), "--out", s(&out)]);
+        let e = refused(&["ensemble", s(&p), "--out", s(&out)]);
         assert!(e.contains(file) && e.contains(named), "{e}");
-        let e = no(&["merge", s(&out)]);
+        let e = refused(&["merge", s(&out)]);
         assert!(
             e.contains("corrupt member") && e.contains(file) && e.contains(named),
             "{e}"
@@ -405,7 +369,7 @@ fn a_member_missing_or_changed_file_is_not_complete_for_ensemble_nor_merge() {
 
 #[test]
 fn ensemble_files_are_read_with_a_size_limit() {
-    let d = temp("ens-limit");
+    let d = fresh_dir("ens-limit");
     let p = quick(&d, 1, 0.3);
     let out = d.join("out");
     ok_json(&["ensemble", s(&p), "--out", s(&out), "--json"]);
@@ -416,7 +380,7 @@ fn ensemble_files_are_read_with_a_size_limit() {
     std::fs::remove_file(&summary).unwrap();
     std::os::unix::fs::symlink("/dev/zero", &summary).unwrap();
     let t = Instant::now();
-    let e = no(&["merge", s(&out)]);
+    let e = refused(&["merge", s(&out)]);
     assert!(e.contains("summary.json") && e.contains("at most"), "{e}");
     assert!(t.elapsed() < Duration::from_secs(20));
     std::fs::remove_file(&summary).unwrap();
@@ -426,9 +390,9 @@ fn ensemble_files_are_read_with_a_size_limit() {
     let mut big = kept.clone();
     big.extend(std::iter::repeat_n(b' ', 17 << 20));
     std::fs::write(&manifest, big).unwrap();
-    let e = no(&["merge", s(&out)]);
+    let e = refused(&["merge", s(&out)]);
     assert!(e.contains("member.json") && e.contains("at most"), "{e}");
-    let e = no(&["ensemble", s(&p), "--out", s(&out)]);
+    let e = refused(&["ensemble", s(&p), "--out", s(&out)]);
     assert!(e.contains("member.json") && e.contains("at most"), "{e}");
     std::fs::write(&manifest, kept).unwrap();
     let plan_json = out.join("plan.json");
@@ -437,13 +401,13 @@ fn ensemble_files_are_read_with_a_size_limit() {
         .open(&plan_json)
         .unwrap();
     f.set_len(200 << 20).unwrap();
-    let e = no(&["merge", s(&out)]);
+    let e = refused(&["merge", s(&out)]);
     assert!(e.contains("plan.json") && e.contains("at most"), "{e}");
 }
 
 #[test]
 fn plan_errors_name_their_line_and_key() {
-    let d = temp("ens-lines");
+    let d = fresh_dir("ens-lines");
     let out = d.join("out");
     let set = "[set]\nduration = 0.2\nfidelity = \"restitution\"\n";
     // (plan body, what the message must hold)
@@ -485,7 +449,7 @@ fn plan_errors_name_their_line_and_key() {
             format!("scene = \"{FIG1A}\"\n{body}")
         };
         std::fs::write(&p, text).unwrap();
-        let e = no(&["ensemble", s(&p), "--out", s(&out), "--list"]);
+        let e = refused(&["ensemble", s(&p), "--out", s(&out), "--list"]);
         assert!(e.contains(&format!("p{i}.toml")), "case {i}: {e}");
         for w in want {
             assert!(e.contains(w), "case {i}: {w:?} in {e}");
@@ -777,7 +741,7 @@ fn check_plan(dir: &Path, case: &PlanCase, n: usize) -> Result<(), TestCaseError
     // abort; a valid plan's first member run and merged; the plan and its scene untouched.
     if n.is_multiple_of(4) {
         let out = dir.join(format!("out{n}"));
-        let o = out_of(&["ensemble", s(&p), "--out", s(&out), "--list", "--json"]);
+        let o = run(&["ensemble", s(&p), "--out", s(&out), "--list", "--json"]);
         let err = String::from_utf8_lossy(&o.stderr);
         prop_assert_eq!(o.status.code(), Some(verdict), "{}\n{}", err, text);
         if verdict == 0 {
@@ -786,7 +750,7 @@ fn check_plan(dir: &Path, case: &PlanCase, n: usize) -> Result<(), TestCaseError
             let first_quick = !text.contains("duration");
             if first_quick && count <= 1000 {
                 let shard = format!("0/{count}");
-                let o = out_of(&["ensemble", s(&p), "--out", s(&out), "--shard", &shard]);
+                let o = run(&["ensemble", s(&p), "--out", s(&out), "--shard", &shard]);
                 let err = String::from_utf8_lossy(&o.stderr);
                 prop_assert!(
                     matches!(o.status.code(), Some(0 | 2)),
@@ -796,7 +760,7 @@ fn check_plan(dir: &Path, case: &PlanCase, n: usize) -> Result<(), TestCaseError
                     text
                 );
                 if o.status.success() {
-                    let o = out_of(&["merge", s(&out), "--json"]);
+                    let o = run(&["merge", s(&out), "--json"]);
                     prop_assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
                 }
             }
@@ -812,7 +776,7 @@ fn check_plan(dir: &Path, case: &PlanCase, n: usize) -> Result<(), TestCaseError
 
 #[test]
 fn hostile_plans_are_refused_by_line_and_key_or_expanded_and_run_to_finite_results() {
-    let d = temp("ens-props");
+    let d = fresh_dir("ens-props");
     std::fs::write(d.join("base.toml"), BASE).unwrap();
     let cases = std::env::var("PROPTEST_CASES")
         .ok()

@@ -85,7 +85,7 @@ fn refused_naming(o: &Output, needles: &[&str], what: &str) {
 
 #[test]
 fn frame_numbers_that_would_size_huge_arrays_are_refused_by_column_and_bound() {
-    let d = temp("frames");
+    let d = fresh_dir("frames");
     let cases: [(&str, String, &[&str]); 4] = [
         (
             "t9e15.csv",
@@ -150,7 +150,7 @@ fn frame_numbers_that_would_size_huge_arrays_are_refused_by_column_and_bound() {
 
 #[test]
 fn bins_lags_and_grids_are_bounded_before_they_are_built() {
-    let d = temp("sizes");
+    let d = fresh_dir("sizes");
     std::fs::write(d.join("t.csv"), trackpy(20, "")).unwrap();
     // --pair-bin at its former lower bound asked for 596 GB of bins.
     for (flags, needles) in [
@@ -205,7 +205,7 @@ fn bins_lags_and_grids_are_bounded_before_they_are_built() {
 
 #[test]
 fn repeated_columns_far_positions_and_an_empty_lag_range_are_refused() {
-    let d = temp("wrong");
+    let d = fresh_dir("wrong");
     let body = "0,0,1,2,5\n1,0,2,2,5\n0,1,5,5,5\n1,1,6,5,5\n";
     for (header, needles) in [
         (
@@ -273,7 +273,7 @@ fn repeated_columns_far_positions_and_an_empty_lag_range_are_refused() {
 
 #[test]
 fn negative_numbers_reach_the_range_check_of_their_flag() {
-    let d = temp("negative");
+    let d = fresh_dir("negative");
     std::fs::write(d.join("t.csv"), trackpy(5, "")).unwrap();
     let cases: [(&[&str], &str); 8] = [
         (
@@ -321,7 +321,7 @@ fn negative_numbers_reach_the_range_check_of_their_flag() {
 
 #[test]
 fn library_checks_are_named_as_the_commands_flags() {
-    let d = temp("flags");
+    let d = fresh_dir("flags");
     std::fs::write(d.join("t.csv"), trackpy(5, "")).unwrap();
     let cases: [(&[&str], &str, &str); 7] = [
         (&["converge", "--ns", "0"], "invalid --ns = 0", "--n "),
@@ -407,7 +407,7 @@ fn library_checks_are_named_as_the_commands_flags() {
 
 #[test]
 fn duplicate_keys_and_too_many_spheres_are_named_by_their_key() {
-    let d = temp("scene-keys");
+    let d = fresh_dir("scene-keys");
     let sphere = "[[spheres]]\nposition = [0, 0, 0.03]\n";
     let cases: [(&str, String, &[&str]); 4] = [
         (
@@ -979,7 +979,7 @@ fn csv_cases() -> u32 {
 fn hostile_tracks_files_are_refused_by_name_or_give_finite_statistics() {
     // `PROPTEST_CASES` sets the number of cases (default 3000, about 2 s in the library); one
     // case in 40 also goes through the command line.
-    let dir = temp("csv-props");
+    let dir = fresh_dir("csv-props");
     let (ran, refused_, n) = (Cell::new(0usize), Cell::new(0usize), Cell::new(0usize));
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
         cases: csv_cases(),

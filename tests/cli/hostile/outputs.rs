@@ -18,13 +18,9 @@ fn write(d: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// Runs and asserts exit 2 naming `flag`, returning stderr.
 fn refused_naming(dir: &Path, args: &[&str], flag: &str) -> String {
-    let e = refused(dir, args);
+    let e = refused_in(dir, args);
     assert!(e.contains(flag), "{args:?} should name {flag}: {e}");
     e
 }
@@ -77,7 +73,7 @@ fn contents(d: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 
 #[test]
 fn files_a_command_reads_are_never_outputs() {
-    let d = temp("reads");
+    let d = fresh_dir("reads");
     let tracks = tracks_file(&d);
     let scene = d.join("one.toml");
     std::fs::hard_link(&scene, d.join("same.toml")).unwrap();
@@ -110,7 +106,7 @@ fn files_a_command_reads_are_never_outputs() {
 
 #[test]
 fn ensemble_and_sweep_never_write_over_their_plan_scene_or_parts() {
-    let d = temp("reads-plan");
+    let d = fresh_dir("reads-plan");
     let dir = d.join("out");
     std::fs::create_dir(&dir).unwrap();
     // A plan named plan.json inside --out (ensemble writes DIR/plan.json).
@@ -152,7 +148,7 @@ fn ensemble_and_sweep_never_write_over_their_plan_scene_or_parts() {
 
 #[test]
 fn outputs_under_a_file_and_cache_directories_that_are_files_are_refused_before_the_work() {
-    let d = temp("under-file");
+    let d = fresh_dir("under-file");
     let scene = write(&d, "one.toml", ONE);
     // Long enough that a check after the work would show in the wall time.
     let long = write(
@@ -203,7 +199,7 @@ fn outputs_under_a_file_and_cache_directories_that_are_files_are_refused_before_
 
 #[test]
 fn names_of_up_to_255_bytes_work_and_longer_ones_are_refused() {
-    let d = temp("long-names");
+    let d = fresh_dir("long-names");
     let scene = write(&d, "one.toml", ONE);
     for len in [200, 245, 250, 254, 255] {
         let tracks = format!("{}.csv", "t".repeat(len - 4));
@@ -262,7 +258,7 @@ fn names_of_up_to_255_bytes_work_and_longer_ones_are_refused() {
 /// Starts `render` of a long scene into `out` (with `--truth`), waits until frames are being
 /// written, sends `signal`; returns the exit status and the directory's listing.
 fn signalled_render(name: &str, out: &str, signal: i32) -> (std::process::ExitStatus, Vec<String>) {
-    let d = temp(name);
+    let d = fresh_dir(name);
     let scene = write(
         &d,
         "long.toml",
@@ -348,7 +344,7 @@ impl Tmpfs {
             eprintln!("skipped: mounting a tmpfs needs root");
             return None;
         }
-        let d = temp(name);
+        let d = fresh_dir(name);
         let o = Command::new("mount")
             .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
             .arg(&d)
@@ -413,7 +409,7 @@ fn every_output_kind_on_a_full_filesystem_fails_cleanly() {
     let Some(fs) = Tmpfs::mount("full", "64k") else {
         return;
     };
-    let d = temp("full-inputs");
+    let d = fresh_dir("full-inputs");
     let crowd = write(&d, "crowd.toml", CROWD);
     let one = write(&d, "one.toml", ONE);
     let at = |f: &str| fs.0.join(f).to_str().unwrap().to_string();
@@ -491,7 +487,7 @@ fn every_output_kind_on_a_full_filesystem_fails_cleanly() {
 
 #[test]
 fn a_recording_cut_short_by_a_full_disk_is_an_error_not_a_file() {
-    let d = temp("full-rrd-inputs");
+    let d = fresh_dir("full-rrd-inputs");
     let crowd = write(&d, "crowd.toml", CROWD);
     // The whole recording's size, on a roomy disk.
     let o = run_in(&d, &["run", s(&crowd), "--rrd", "whole.rrd"]);

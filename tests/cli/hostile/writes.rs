@@ -3,15 +3,12 @@
 //! estimates that cover the maps and every command whose work grows with its input (checked
 //! against measured wall time).
 
-use super::{FIG1A, bin, listing, temp};
+use crate::support::{CROWD, FIG1A, LIFETIME, bin, fresh_dir, listing};
 use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
-
-const LIFETIME: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/lifetime.toml");
-const CROWD: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/crowd.toml");
 
 /// A file that refuses every write with ENOSPC, if this system has one.
 fn full() -> Option<File> {
@@ -37,7 +34,7 @@ const TRACKS_CSV: &str = "frame,particle,x,y\n0,0,10,10\n1,0,11,10\n2,0,12,11\n3
 
 #[test]
 fn write_failures_of_stdout_and_stderr_end_with_exit_1_never_a_panic() {
-    let d = temp("full");
+    let d = fresh_dir("full");
     if full().is_none() {
         eprintln!("skipped: no /dev/full here");
         return;
@@ -218,7 +215,7 @@ fn a_signal_stops_the_response_map_build_within_a_second_and_leaves_nothing() {
         ),
     ];
     for (name, args, points, masses, signal, left) in cases {
-        let d = temp(&format!("mapsig-{name}"));
+        let d = fresh_dir(&format!("mapsig-{name}"));
         slow_map_scene(&d, points, masses);
         std::fs::write(
             d.join("plan.toml"),
@@ -293,7 +290,7 @@ fn seconds_in(line: &str) -> f64 {
 
 #[test]
 fn work_that_grows_with_the_input_is_announced_or_refused_maps_included() {
-    let d = temp("estimates");
+    let d = fresh_dir("estimates");
     // Maps of 10 000 speeds at 64 masses of an N = 801 chain: hours of chain impacts before the
     // first step.
     slow_map_scene(&d, 10_000, 64);
@@ -444,7 +441,7 @@ fn measured(dir: &Path, scene: &str, args: &[&str]) -> (f64, f64) {
 fn estimates_match_measured_time_on_the_bundled_scenes() {
     use leidenfrost::world::cost;
     use leidenfrost::world::scene::{Fidelity, load_scene};
-    let d = temp("estimate-vs-time");
+    let d = fresh_dir("estimate-vs-time");
     let cache = d.join("cache");
     let c = cache.to_str().unwrap().to_string();
     // (scene, fidelity, duration): the map builds from a cold cache, then the stepping alone.
@@ -531,7 +528,7 @@ fn a_map_built_in_slices_is_the_unsliced_one_and_a_set_flag_stops_it_keeping_not
         }
     }
     // A set flag: Interrupted, and the cache holds nothing (neither whole nor partial).
-    let d = temp("map-stop");
+    let d = fresh_dir("map-stop");
     let spec = MapSpec {
         params: ChainParams::default(),
         hot: true,

@@ -441,21 +441,7 @@ pub fn supp_fig3(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A fresh temporary PNG path for `name`.
-    fn temp_png(name: &str) -> std::path::PathBuf {
-        std::env::temp_dir().join(format!(
-            "leidenfrost-plot-{name}-{}.png",
-            std::process::id()
-        ))
-    }
-
-    /// Checks `path` is a PNG, then removes it.
-    fn assert_png(path: &Path) {
-        let bytes = std::fs::read(path).expect("figure written");
-        std::fs::remove_file(path).expect("figure removed");
-        assert!(bytes.starts_with(&[0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n']));
-    }
+    use crate::plot::test_support::{assert_png, temp_png};
 
     #[test]
     fn fig4c_writes_png() {

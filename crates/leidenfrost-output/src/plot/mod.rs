@@ -597,6 +597,27 @@ fn sci(v: f64) -> String {
     }
 }
 
+/// What the figure families' tests share.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use std::path::{Path, PathBuf};
+
+    /// A fresh temporary PNG path for `name`.
+    pub(crate) fn temp_png(name: &str) -> PathBuf {
+        std::env::temp_dir().join(format!(
+            "leidenfrost-plot-{name}-{}.png",
+            std::process::id()
+        ))
+    }
+
+    /// Checks `path` is a PNG, then removes it.
+    pub(crate) fn assert_png(path: &Path) {
+        let bytes = std::fs::read(path).expect("figure written");
+        std::fs::remove_file(path).expect("figure removed");
+        assert!(bytes.starts_with(&[0x89, b'P', b'N', b'G', b'\r', b'\n', 0x1a, b'\n']));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
