@@ -2,7 +2,7 @@
 //! (Supplementary Video 5, parts 2-4). The chain's internal vibration is forgotten in flight,
 //! as in the paper: each impact starts from an unstrained chain at the previous rebound height.
 
-use crate::chain::{ChainParams, ImpactConfig, Numerics, run_impact};
+use crate::chain::{ChainParams, Impact, ImpactConfig, ImpactResult, Numerics, run_impact};
 use crate::error::{Error, Result, check_count, check_range};
 use crate::material::impact_speed;
 use rand::SeedableRng;
@@ -230,9 +230,8 @@ fn truncated_normal(rng: &mut ChaCha8Rng, mean: f64, rel_sd: f64) -> f64 {
         .unwrap_or(mean)
 }
 
-/// Runs a bounce sequence.
-pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
-    let start = std::time::Instant::now();
+/// Refuses a configuration out of its ranges, before any impact runs.
+fn check_config(cfg: &BounceConfig) -> Result<()> {
     cfg.params.validate_for_impact()?;
     cfg.numerics.validate()?;
     check_range("height", cfg.drop_height, 1e-7, 100.0)?;
@@ -248,6 +247,105 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
     if let Some(dm) = cfg.mass_loss {
         check_range("mass_loss", dm, 0.0, 0.1 * cfg.params.sphere.mass)?;
     }
+    Ok(())
+}
+
+/// One impact of the sequence from `height`: the sphere as it is now (`mass`), with this
+/// impact's vapour law drawn from the fluctuations; on a hot plate also the cold impact from the
+/// same height, for the energy injection M g (H_hot - H_cold) (J).
+fn impact_of(
+    cfg: &BounceConfig,
+    rng: &mut ChaCha8Rng,
+    mass: f64,
+    height: f64,
+) -> Result<(ChainParams, Impact, Option<f64>)> {
+    let base = cfg.params;
+    let mut params = base.with_mass(mass);
+    if let Some(f) = &cfg.fluctuations {
+        params.trap_height = truncated_normal(rng, base.trap_height, f.trap_height_spread);
+        params.alpha = truncated_normal(rng, base.alpha, f.alpha_spread);
+    }
+    let mut icfg = ImpactConfig::from_height(params, cfg.numerics, height, cfg.hot);
+    icfg.trace_interval = match (cfg.trajectory_interval, cfg.gap_interval) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    };
+    let imp = run_impact(&icfg)?;
+    let energy_injection = if cfg.hot {
+        let mut cold = icfg.clone();
+        cold.hot = false;
+        cold.trace_interval = None;
+        let cold_rebound = run_impact(&cold)?.result.rebound_height;
+        Some(mass * base.gravity * (imp.result.rebound_height - cold_rebound))
+    } else {
+        None
+    };
+    Ok((params, imp, energy_injection))
+}
+
+impl Bounce {
+    /// The `index`-th bounce: the impact `r` of the sphere `params` dropped from `height` (m),
+    /// touching at `t_in` (s).
+    fn of(
+        index: usize,
+        t_in: f64,
+        height: f64,
+        params: &ChainParams,
+        r: &ImpactResult,
+        energy_injection: Option<f64>,
+    ) -> Self {
+        let (g, mass) = (params.gravity, params.sphere.mass);
+        Bounce {
+            index,
+            t_in,
+            t_out: t_in + r.contact_time,
+            drop_height: height,
+            impact_speed: impact_speed(height, g),
+            release_speed: impact_speed(r.rebound_height, g),
+            rebound_height: r.rebound_height,
+            energy_change: mass * g * (r.rebound_height - height),
+            energy_injection,
+            contact_time: r.contact_time,
+            mass,
+            diameter: params.sphere.diameter,
+            trap_height: params.trap_height,
+            alpha: params.alpha,
+            gap_cycles: r.gap_cycles,
+            gap_frequency: r.gap_frequency,
+        }
+    }
+}
+
+/// The trajectory's samples (bottom height, m) during the contact that started at `t_in` (s),
+/// every `interval` (s) from `next_sample` on.
+fn sample_contact(
+    imp: &Impact,
+    t_in: f64,
+    radius: f64,
+    interval: f64,
+    trajectory: &mut Vec<TrajectoryRow>,
+    next_sample: &mut f64,
+) {
+    let contact_time = imp.result.contact_time;
+    for row in imp.trace.iter().filter(|row| row.t <= contact_time) {
+        if t_in + row.t >= *next_sample {
+            trajectory.push(TrajectoryRow {
+                t: t_in + row.t,
+                height: row.centre_height - radius,
+            });
+            *next_sample = t_in + row.t + interval;
+        }
+    }
+}
+
+/// Runs a bounce sequence.
+#[allow(
+    clippy::too_many_lines,
+    reason = "one loop over the impacts: flight, impact, samples, ageing and the stop carry one state"
+)]
+pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
+    let start = std::time::Instant::now();
+    check_config(cfg)?;
     let g = cfg.params.gravity;
     let base = cfg.params;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.fluctuations.map_or(0, |f| f.seed));
@@ -284,69 +382,25 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
             flight.sample(&mut trajectory, &mut next_sample, iv, t_in);
         }
 
-        // The sphere as it is now, with this impact's vapour law.
-        let mut params = base.with_mass(mass);
-        if let Some(f) = &cfg.fluctuations {
-            params.trap_height = truncated_normal(&mut rng, base.trap_height, f.trap_height_spread);
-            params.alpha = truncated_normal(&mut rng, base.alpha, f.alpha_spread);
-        }
-        let mut icfg = ImpactConfig::from_height(params, cfg.numerics, height, cfg.hot);
-        icfg.trace_interval = match (cfg.trajectory_interval, cfg.gap_interval) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        };
-        let imp = run_impact(&icfg)?;
+        let (params, imp, energy_injection) = impact_of(cfg, &mut rng, mass, height)?;
         let r = &imp.result;
-        let energy_injection = if cfg.hot {
-            let mut cold = icfg.clone();
-            cold.hot = false;
-            cold.trace_interval = None;
-            let cold_rebound = run_impact(&cold)?.result.rebound_height;
-            Some(mass * g * (r.rebound_height - cold_rebound))
-        } else {
-            None
-        };
         let t_out = t_in + r.contact_time;
+        let radius = params.sphere.radius();
         if let Some(iv) = cfg.trajectory_interval {
-            let radius = params.sphere.radius();
-            for row in imp.trace.iter().filter(|row| row.t <= r.contact_time) {
-                if t_in + row.t >= next_sample {
-                    trajectory.push(TrajectoryRow {
-                        t: t_in + row.t,
-                        height: row.centre_height - radius,
-                    });
-                    next_sample = t_in + row.t + iv;
-                }
-            }
+            sample_contact(&imp, t_in, radius, iv, &mut trajectory, &mut next_sample);
         }
         if let Some(iv) = cfg.gap_interval {
-            let gap = resample(
-                imp.trace
-                    .iter()
-                    .filter(|row| row.t <= r.contact_time)
-                    .map(|row| (row.t, row.gap)),
-                iv,
-            );
-            gaps.push((t_in, gap));
+            let contact = imp.trace.iter().filter(|row| row.t <= r.contact_time);
+            gaps.push((t_in, resample(contact.map(|row| (row.t, row.gap)), iv)));
         }
-        bounces.push(Bounce {
-            index: bounces.len(),
+        bounces.push(Bounce::of(
+            bounces.len(),
             t_in,
-            t_out,
-            drop_height: height,
-            impact_speed: v_in,
-            release_speed: impact_speed(r.rebound_height, g),
-            rebound_height: r.rebound_height,
-            energy_change: mass * g * (r.rebound_height - height),
+            height,
+            &params,
+            r,
             energy_injection,
-            contact_time: r.contact_time,
-            mass,
-            diameter: params.sphere.diameter,
-            trap_height: params.trap_height,
-            alpha: params.alpha,
-            gap_cycles: r.gap_cycles,
-            gap_frequency: r.gap_frequency,
-        });
+        ));
         if cfg.hot
             && let Some(dm) = cfg.mass_loss
         {
@@ -379,19 +433,37 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
     // The last flight, up to the next touch (or the end of the duration).
     if let (Some(iv), false) = (cfg.trajectory_interval, came_to_rest) {
         let v = impact_speed(height, g);
-        let apex_t = t_release + v / g;
+        let apex_time = t_release + v / g;
         let end = match cfg.stop {
-            Stop::Duration(d) => d.min(apex_t + v / g),
-            Stop::Bounces(_) => apex_t + v / g,
+            Stop::Duration(d) => d.min(apex_time + v / g),
+            Stop::Bounces(_) => apex_time + v / g,
         };
         let flight = Flight {
-            apex_time: apex_t,
+            apex_time,
             apex: height,
             g,
         };
         flight.sample(&mut trajectory, &mut next_sample, iv, end);
     }
 
+    Ok(summarise(
+        bounces,
+        came_to_rest,
+        start.elapsed().as_secs_f64(),
+        trajectory,
+        gaps,
+    ))
+}
+
+/// The sequence's statistics over its bounces: the steady height (mean rebound of the last 10
+/// bounces unless it came to rest), the energy change and injection over the second half.
+fn summarise(
+    bounces: Vec<Bounce>,
+    came_to_rest: bool,
+    wall_seconds: f64,
+    trajectory: Vec<TrajectoryRow>,
+    gaps: Vec<(f64, Vec<f64>)>,
+) -> Sequence {
     let steady_height = (!came_to_rest && bounces.len() >= 10).then(|| {
         bounces[bounces.len() - 10..]
             .iter()
@@ -403,7 +475,7 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
     let (mean, std) = mean_std(tail.iter().map(|b| b.energy_change));
     let injection: Vec<f64> = tail.iter().filter_map(|b| b.energy_injection).collect();
     let (inj_mean, inj_std) = mean_std(injection.iter().copied());
-    Ok(Sequence {
+    Sequence {
         bounces,
         steady_height,
         came_to_rest,
@@ -411,10 +483,10 @@ pub fn run_sequence(cfg: &BounceConfig) -> Result<Sequence> {
         energy_change_std: std,
         energy_injection_mean: (!injection.is_empty()).then_some(inj_mean),
         energy_injection_std: (!injection.is_empty()).then_some(inj_std),
-        wall_seconds: start.elapsed().as_secs_f64(),
+        wall_seconds,
         trajectory,
         gaps,
-    })
+    }
 }
 
 /// Resamples (t, x) pairs, t increasing, onto a uniform grid from 0 with step `interval` by

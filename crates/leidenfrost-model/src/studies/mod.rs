@@ -472,22 +472,11 @@ pub fn tradeoff(
                 }
                 Err(e) => return Err(e),
             };
-            let mut worst = (rebound_error, injection_error, height);
-            for (r, q) in got.chunks(2).zip(extra_ref.chunks(2)) {
-                let (h, c) = (&r[0], &r[1]);
-                let reb = (h.rebound_height / q[0].rebound_height - 1.0)
-                    .abs()
-                    .max((c.rebound_height / q[1].rebound_height - 1.0).abs());
-                let inj = ((h.rebound_height - c.rebound_height)
-                    / (q[0].rebound_height - q[1].rebound_height)
-                    - 1.0)
-                    .abs();
-                worst.0 = worst.0.max(reb);
-                if inj > worst.1 {
-                    (worst.1, worst.2) = (inj, h.drop_height);
-                }
-            }
-            Some(worst)
+            Some(worst_errors(
+                (rebound_error, injection_error, height),
+                &got,
+                &extra_ref,
+            ))
         };
         rows.push(TradeoffRow {
             stepper: setting.stepper.name(),
@@ -514,6 +503,31 @@ pub fn tradeoff(
     }
     mark_frontier(&mut rows);
     Ok((rows, refused))
+}
+
+/// The worst errors over further heights, starting from those at the plan's height:
+/// (worst rebound error, worst injection error, the height of the worst injection error (m)).
+/// `got` and `reference` hold (hot, cold) pairs at the same heights.
+fn worst_errors(
+    mut worst: (f64, f64, f64),
+    got: &[ImpactResult],
+    reference: &[ImpactResult],
+) -> (f64, f64, f64) {
+    for (r, q) in got.chunks(2).zip(reference.chunks(2)) {
+        let (h, c) = (&r[0], &r[1]);
+        let reb = (h.rebound_height / q[0].rebound_height - 1.0)
+            .abs()
+            .max((c.rebound_height / q[1].rebound_height - 1.0).abs());
+        let inj = ((h.rebound_height - c.rebound_height)
+            / (q[0].rebound_height - q[1].rebound_height)
+            - 1.0)
+            .abs();
+        worst.0 = worst.0.max(reb);
+        if inj > worst.1 {
+            (worst.1, worst.2) = (inj, h.drop_height);
+        }
+    }
+    worst
 }
 
 /// Marks the rows that no other row beats in wall time and both errors at once (the worst
