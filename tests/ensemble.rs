@@ -521,3 +521,115 @@ fn sharded_sweep_and_kappa_grids_merge_into_the_unsharded_result() {
     args.extend(["--parts", parts.to_str().unwrap()]);
     assert_eq!(ok(&args), whole);
 }
+
+/// Files an older build wrote (tests/data/previous-build, see its README).
+const PREVIOUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/previous-build");
+
+/// Copies the directory `from` to `to`.
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let dest = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &dest);
+        } else {
+            std::fs::copy(&p, &dest).unwrap();
+        }
+    }
+}
+
+/// An ensemble directory written by an older build reads as it was: its plan.json and every
+/// member's member.json and summary.json, complete for `ensemble` (nothing run again) and
+/// merged by `merge` into the tables that build made, byte for byte.
+#[test]
+fn an_ensemble_written_by_an_older_build_is_complete_and_merges_as_it_did() {
+    let d = temp("previous");
+    copy_dir(&Path::new(PREVIOUS).join("ensemble"), &d);
+    // Run as the older build was, from the plan's directory (plan.json records the paths given).
+    let run = |args: &[&str]| -> serde_json::Value {
+        let o = Command::new(env!("CARGO_BIN_EXE_leidenfrost"))
+            .args(args)
+            .current_dir(&d)
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env_remove("SLURM_ARRAY_TASK_COUNT")
+            .output()
+            .expect("the binary runs");
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let out = d.join("out");
+    let listed = run(&["ensemble", "plan.toml", "--out", "out", "--list", "--json"]);
+    assert_eq!(listed["complete"], 4, "{listed}");
+    let before = files(&out);
+    let ran = run(&["ensemble", "plan.toml", "--out", "out", "--json"]);
+    assert_eq!(ran["ran"], serde_json::json!([]), "{ran}");
+    assert_eq!(ran["skipped"], serde_json::json!([0, 1, 2, 3]), "{ran}");
+    // The members untouched, and plan.json written again as the older build wrote it.
+    assert_eq!(files(&out), before);
+    run(&["merge", "out", "--out", "merged-again.csv", "--json"]);
+    let merged = d.join("merged-again.csv");
+    assert_eq!(
+        std::fs::read_to_string(&merged).unwrap(),
+        std::fs::read_to_string(out.join("merged.csv")).unwrap()
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("merged-again_points.csv")).unwrap(),
+        std::fs::read_to_string(out.join("merged_points.csv")).unwrap()
+    );
+    // Every column has its values: none of the older files' keys went unread.
+    let table = std::fs::read_to_string(&merged).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for row in lines {
+        for (k, v) in header.iter().zip(row.split(',')) {
+            assert!(!v.is_empty(), "column {k} is empty in {row}");
+        }
+    }
+}
+
+/// Sweep parts written by an older build are read back into the unsharded sweep it computed,
+/// byte for byte.
+#[test]
+fn sweep_parts_written_by_an_older_build_merge_into_its_unsharded_table() {
+    let d = temp("previous-parts");
+    copy_dir(&Path::new(PREVIOUS).join("parts"), &d);
+    let table = d.join("merged.csv");
+    ok(&[
+        "sweep",
+        "--points",
+        "3",
+        "--n",
+        "51",
+        "--parts",
+        d.to_str().unwrap(),
+        "--out",
+        table.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        std::fs::read_to_string(&table).unwrap(),
+        std::fs::read_to_string(d.join("sweep.csv")).unwrap()
+    );
+}
+
+/// The typed files read back and written again are the older build's bytes: plan.json and
+/// every member.json.
+#[test]
+fn older_plan_and_member_files_round_trip_through_their_types_to_the_byte() {
+    use leidenfrost::world::ensemble::{Manifest, PlanFile};
+    let out = Path::new(PREVIOUS).join("ensemble/out");
+    let path = out.join("plan.json");
+    let plan = PlanFile::read(&path).unwrap();
+    assert_eq!(plan.members.len(), 4);
+    assert_eq!(plan.to_text(), std::fs::read_to_string(&path).unwrap());
+    for m in 0..4 {
+        let path = out.join(format!("members/{m:05}/member.json"));
+        let manifest = Manifest::read(&path).unwrap();
+        assert_eq!(manifest.member, m);
+        assert_eq!(manifest.to_text(), std::fs::read_to_string(&path).unwrap());
+    }
+}

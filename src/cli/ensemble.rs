@@ -21,8 +21,8 @@ use leidenfrost::error::{Error, Result, check_count};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::table::CsvStream;
 use leidenfrost::world::ensemble::{
-    self, MEMBER_FILES, Manifest, Member, MemberState, Plan, PlanRecord, SUMMARY_COLUMNS, Shard,
-    TRACK_COLUMNS,
+    self, MEMBER_FILES, Manifest, Member, MemberState, Plan, PlanFile, PlanRecord, SUMMARY_COLUMNS,
+    Shard, TRACK_COLUMNS, TrackColumns,
 };
 use leidenfrost::world::sim::{
     self, DeathRow, ImpactRow, MAX_THREADS, Observer, RunOptions, TrackRow, TrackSampler,
@@ -181,42 +181,6 @@ fn is_bookkeeping(name: &str) -> bool {
     name.starts_with('.') && (name.ends_with(".partial") || name.ends_with(".lock"))
 }
 
-/// The params of `m` as a JSON object.
-fn params_map(m: &Member) -> Map<String, Value> {
-    m.params
-        .iter()
-        .map(|(k, v)| (k.clone(), serde_json::to_value(v).unwrap_or(Value::Null)))
-        .collect()
-}
-
-fn params_json(m: &Member) -> Value {
-    Value::Object(params_map(m))
-}
-
-/// `plan.json`: the expanded plan, the reference `merge` checks members against.
-fn plan_json(plan: &Plan) -> Value {
-    json!({
-        "plan": plan.path.display().to_string(),
-        "scene": plan.scene_path.display().to_string(),
-        "version": VERSION,
-        "axes": plan.axes,
-        "points": plan.points,
-        "members": plan.members.iter().map(member_json).collect::<Vec<_>>(),
-    })
-}
-
-/// A member as `plan.json` describes it.
-fn member_json(m: &Member) -> Value {
-    json!({
-        "member": m.id,
-        "point": m.point,
-        "replicate": m.replicate,
-        "params": params_json(m),
-        "seed": m.seed,
-        "scene_sha256": m.scene_sha256,
-    })
-}
-
 /// What a run of a shard did, for its report.
 #[derive(Default)]
 struct Report {
@@ -267,8 +231,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
     for s in &statuses {
         refuse_unusable(&a.out, s)?;
     }
-    let plan_text =
-        serde_json::to_string_pretty(&plan_json(&plan)).expect("JSON serialises") + "\n";
+    let plan_text = PlanFile::of(&plan, VERSION).to_text();
     if plan_text.len() as u64 > ensemble::MAX_PLAN_JSON {
         return Err(Error::invalid(
             &a.plan.display().to_string(),
@@ -484,7 +447,7 @@ fn run_locked(
         member: m.id,
         point: m.point,
         replicate: m.replicate,
-        params: params_map(m),
+        params: ensemble::params_of(m),
         seed: m.seed,
         scene_sha256: m.scene_sha256.clone(),
         version: VERSION.to_string(),
@@ -492,10 +455,7 @@ fn run_locked(
         wall_seconds: t0.elapsed().as_secs_f64(),
         files,
     };
-    write_json(
-        &tmp.join("member.json"),
-        &serde_json::to_value(&manifest).expect("the manifest serialises"),
-    )?;
+    write_text(&tmp.join("member.json"), &manifest.to_text())?;
     staged.commit()?;
     drop(lock);
     report.ran.push(m.id);
@@ -507,8 +467,7 @@ fn run_locked(
     Ok(())
 }
 
-fn write_json(path: &Path, v: &Value) -> Result<()> {
-    let text = serde_json::to_string_pretty(v).expect("JSON serialises") + "\n";
+fn write_text(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).map_err(|e| Error::io(path, e))
 }
 
@@ -535,36 +494,27 @@ fn run_member(m: &Member, dir: &Path, opts: &RunOptions) -> Result<bool> {
     if summary.interrupted {
         return Ok(false);
     }
-    let mut s = serde_json::to_value(&summary).expect("summary serialises");
-    if let Value::Object(o) = &mut s {
-        // Machine-dependent: kept in member.json only, so that outputs are reproducible.
-        o.remove("wall_seconds");
-        o.remove("realtime_factor");
-        o.remove("chain_wall_seconds");
-        let stats = sampler.into_tracks().stats(
-            &StatsOptions::new(m.scene.sphere.diameter, super::tracks::arena_of(&m.scene)),
-            "the member's tracks",
-        );
-        o.insert(
-            "tracks".into(),
-            match stats {
-                Ok(t) => json!({
-                    "msd_diffusion": t.msd.diffusion_coefficient,
-                    "msd_short_exponent": t.msd.short_exponent,
-                    "msd_long_exponent": t.msd.long_exponent,
-                    "persistence_time": t.vacf.persistence_time,
-                    "green_kubo_diffusion": t.vacf.green_kubo_diffusion,
-                    "speed_mean": t.speed.mean,
-                    "speed_median": t.speed.median,
-                    "speed_p95": t.speed.p95,
-                    "contact_rate": t.contact_rate,
-                    "wall_fraction": t.wall_fraction,
-                }),
-                Err(_) => Value::Null,
-            },
-        );
-    }
-    write_json(&dir.join("summary.json"), &s)?;
+    let stats = sampler.into_tracks().stats(
+        &StatsOptions::new(m.scene.sphere.diameter, super::tracks::arena_of(&m.scene)),
+        "the member's tracks",
+    );
+    // Too short a run for track statistics: `tracks` is null.
+    let tracks = stats.ok().map(|t| TrackColumns {
+        msd_diffusion: t.msd.diffusion_coefficient,
+        msd_short_exponent: t.msd.short_exponent,
+        msd_long_exponent: t.msd.long_exponent,
+        persistence_time: t.vacf.persistence_time,
+        green_kubo_diffusion: Some(t.vacf.green_kubo_diffusion),
+        speed_mean: Some(t.speed.mean),
+        speed_median: Some(t.speed.median),
+        speed_p95: Some(t.speed.p95),
+        contact_rate: Some(t.contact_rate),
+        wall_fraction: t.wall_fraction,
+    });
+    write_text(
+        &dir.join("summary.json"),
+        &ensemble::summary_text(&summary, tracks),
+    )?;
     Ok(true)
 }
 
@@ -578,7 +528,7 @@ fn list(a: &EnsembleArgs, plan: &Plan, statuses: &[MemberState]) -> Result<()> {
                 "member": m.id,
                 "point": m.point,
                 "replicate": m.replicate,
-                "params": params_json(m),
+                "params": ensemble::params_of(m),
                 "seed": m.seed,
                 "status": state_name(s),
             });

@@ -3,30 +3,30 @@
 //! (elastic on the plate, so the spheres keep bouncing as on a hot plate; the scene's own
 //! restitution between spheres). It has none of the coupling: no chain, no map, no kicks, no
 //! outputs. `World` at a given detail against this world, on the same machine in the same run, is
-//! the ratio that says what the coupling costs.
+//! the ratio that says what the coupling costs. Its rapier world and spheres are the world's own
+//! ([`Rapier`]: gravity, tolerances, bodies, y locked in a 2-D scene), with the plate added.
 
 use crate::plate::PlateShape;
 use crate::scene::Scene;
+use crate::sim::Rapier;
 use leidenfrost_model::error::{Error, Result};
 use rapier3d::prelude::*;
 
 /// A bare rapier world for a scene.
 pub struct BareWorld {
-    world: PhysicsWorld,
+    rapier: Rapier,
     steps: u64,
     /// World time step [s].
     pub dt: f64,
 }
 
 impl BareWorld {
-    /// The scene's spheres (placed as the scene places them) on its plate, under rapier's own
-    /// gravity, with the plate (a cuboid, or a triangle mesh of the dish) and, if the scene has
-    /// a rim, four walls (flat plate) as fixed colliders.
+    /// The scene's spheres (placed as the scene places them, the world's bodies) on its plate,
+    /// under rapier's own gravity, with the plate (a cuboid, or a triangle mesh of the dish) and,
+    /// if the scene has a rim, four walls (flat plate) as fixed colliders.
     pub fn new(scene: &Scene) -> Result<BareWorld> {
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -scene.gravity as f32);
-        world.integration_parameters =
-            crate::sim::rapier_parameters(scene.world_step, scene.sphere.diameter);
+        let mut rapier = Rapier::new(scene.world_step, scene.sphere.diameter, scene.gravity);
+        let world = &mut rapier.world;
         let plate = &scene.plate;
         let half = plate.radius as f32;
         let wall = |c: ColliderBuilder| {
@@ -83,23 +83,11 @@ impl BareWorld {
         let r = scene.sphere.radius();
         for s in scene.try_initial_spheres()? {
             let (x, y) = (s.position[0], s.position[1]);
-            let z = plate.surface_height(x, y) + s.position[2] + r;
-            let body = RigidBodyBuilder::dynamic()
-                .translation(Vector::new(x as f32, y as f32, z as f32))
-                .linvel(Vector::new(
-                    s.velocity[0] as f32,
-                    s.velocity[1] as f32,
-                    s.velocity[2] as f32,
-                ))
-                .can_sleep(false);
-            let collider = ColliderBuilder::ball(r as f32)
-                .mass(scene.sphere.mass as f32)
-                .restitution(scene.contact.restitution as f32)
-                .friction(scene.contact.friction as f32);
-            world.insert(body, collider);
+            let centre = [x, y, plate.surface_height(x, y) + s.position[2] + r];
+            rapier.add_sphere(centre, s.velocity, &scene.sphere, scene);
         }
         Ok(BareWorld {
-            world,
+            rapier,
             steps: 0,
             dt: scene.world_step,
         })
@@ -107,7 +95,7 @@ impl BareWorld {
 
     /// One rapier step.
     pub fn step(&mut self) {
-        self.world.step();
+        self.rapier.world.step();
         self.steps += 1;
     }
 
@@ -128,7 +116,8 @@ impl BareWorld {
 
     /// The spheres' centres [m].
     pub fn centres(&self) -> Vec<[f64; 3]> {
-        self.world
+        self.rapier
+            .world
             .bodies
             .iter()
             .filter(|(_, b)| b.is_dynamic())
@@ -137,5 +126,48 @@ impl BareWorld {
                 [p.x as f64, p.y as f64, p.z as f64]
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 2-D scene's baseline is the world's side view: a sideways push leaves y where it was
+    /// (rapier's y translation locked, as for the world's spheres); in 3-D the same push moves it.
+    #[test]
+    fn a_two_dimensional_scene_s_baseline_keeps_y_fixed() {
+        for (dimensions, locked) in [(2, true), (3, false)] {
+            let mut scene = Scene {
+                dimensions,
+                ..Scene::default()
+            };
+            scene.duration = 0.1;
+            let mut bare = BareWorld::new(&scene).unwrap();
+            let before = bare.centres();
+            assert!(!before.is_empty());
+            for (_, b) in bare.rapier.world.bodies.iter_mut() {
+                let v = b.linvel();
+                b.set_linvel(Vector::new(v.x, 0.5, v.z), true);
+            }
+            bare.run_for(0.05);
+            let after = bare.centres();
+            for (a, b) in before.iter().zip(&after) {
+                if locked {
+                    assert_eq!(
+                        a[1], b[1],
+                        "{dimensions}-D: y moved from {} to {}",
+                        a[1], b[1]
+                    );
+                } else {
+                    // 0.5 m/s for 50 ms: 2.5 cm sideways (collisions aside).
+                    assert!(
+                        (b[1] - a[1]).abs() > 1e-3,
+                        "{dimensions}-D: y stayed at {}",
+                        a[1]
+                    );
+                }
+            }
+        }
     }
 }

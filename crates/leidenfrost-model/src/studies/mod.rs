@@ -1,6 +1,7 @@
 //! The paper's single-impact studies: Fig. 4d (sweep), Supp. Fig. 5 (kappa calibration),
 //! Supp. Fig. 6 (N-convergence), and the steppers' speed-accuracy trade.
 
+pub mod parts;
 mod presets;
 
 pub use presets::{
