@@ -133,22 +133,26 @@ impl BareWorld {
 mod tests {
     use super::*;
 
-    /// A 2-D scene's baseline is the world's side view: a sideways push leaves y where it was
-    /// (rapier's y translation locked, as for the world's spheres); in 3-D the same push moves it.
+    /// A 2-D scene's baseline is the world's side view: a sideways impulse leaves y where it was
+    /// (rapier's y translation locked, as for the world's spheres); in 3-D the same impulse
+    /// moves it.
     #[test]
     fn a_two_dimensional_scene_s_baseline_keeps_y_fixed() {
         for (dimensions, locked) in [(2, true), (3, false)] {
-            let mut scene = Scene {
-                dimensions,
-                ..Scene::default()
-            };
-            scene.duration = 0.1;
+            // Two spheres over a flat plate, in the x-z plane.
+            let text = format!(
+                "duration = 0.1\ndimensions = {dimensions}\n[plate]\nshape = \"flat\"\n\
+                 radius = 0.2\n[[spheres]]\nposition = [-0.05, 0.0, 0.02]\n\
+                 [[spheres]]\nposition = [0.05, 0.0, 0.03]\n"
+            );
+            let scene = crate::scene::parse_scene(&text, "the test's scene").unwrap();
             let mut bare = BareWorld::new(&scene).unwrap();
             let before = bare.centres();
-            assert!(!before.is_empty());
+            assert_eq!(before.len(), 2);
+            // A sideways impulse, as a collision gives: 0.5 m/s along y if y is free.
+            let push = 0.5 * scene.sphere.mass as f32;
             for (_, b) in bare.rapier.world.bodies.iter_mut() {
-                let v = b.linvel();
-                b.set_linvel(Vector::new(v.x, 0.5, v.z), true);
+                b.apply_impulse(Vector::new(0.0, push, 0.0), true);
             }
             bare.run_for(0.05);
             let after = bare.centres();
