@@ -247,55 +247,10 @@ impl World {
         self.impacts += 1;
         b.impacts += 1;
         self.bounce_height_sum += row.v_out * row.v_out / (2.0 * g);
-        let mut r = r;
-        if let Some(ageing) = self.ageing {
-            if self.plate.hot && ageing.mass_loss > 0.0 {
-                b.hot_impacts += 1;
-                // M - n dm, not repeated subtraction: exact to round-off after any n.
-                let mass = self.sphere.mass - b.hot_impacts as f64 * ageing.mass_loss;
-                if mass < ageing.min_mass_fraction * self.sphere.mass {
-                    b.death = Some(Cause::BoiledAway);
-                    self.rapier.world.bodies[b.handle].set_enabled(false);
-                    observer.death(&DeathRow {
-                        t,
-                        id: i,
-                        cause: Cause::BoiledAway,
-                        impacts: b.impacts,
-                        mass,
-                    })?;
-                    return Ok(());
-                }
-                b.mass = mass;
-                b.params = self.params.with_mass(mass);
-                r = b.params.sphere.radius();
-                self.radii[i] = r;
-                let collider = &mut self.rapier.world.colliders[b.collider];
-                collider.set_shape(SharedShape::ball(r as f32));
-                collider.set_mass(mass as f32);
-            }
-            if let Some(k) = ageing.fracture_mean_impacts
-                && b.fracture_rng.random::<f64>() < 1.0 / k
-            {
-                // Broken, it lies where it landed and sticks (Supplementary Video 1,
-                // part 2): a fixed obstacle from now on.
-                b.death = Some(Cause::Fracture);
-                let p = self.plate.place(c, r, 0.0);
-                self.centres[i] = p;
-                self.vels[i] = [0.0; 3];
-                let body = &mut self.rapier.world.bodies[b.handle];
-                body.set_translation(Vector::new(p[0] as f32, p[1] as f32, p[2] as f32), true);
-                body.set_linvel(Vector::ZERO, true);
-                body.set_body_type(RigidBodyType::Fixed, true);
-                observer.death(&DeathRow {
-                    t,
-                    id: i,
-                    cause: Cause::Fracture,
-                    impacts: b.impacts,
-                    mass: b.mass,
-                })?;
-                return Ok(());
-            }
-        }
+        let Some(r) = self.age(i, c, r, observer)? else {
+            return Ok(());
+        };
+        let b = &mut self.bodies[i];
         // At rest once the rebound is below 0.1 mm, unless the hot plate is pumping it up.
         let release = state.release_speed;
         let gaining = self.plate.hot && release >= v_in;
@@ -308,6 +263,71 @@ impl World {
             self.vels[i] = add(vt_out, scale(nrm, vn_out));
         }
         Ok(())
+    }
+
+    /// The ageing of sphere `i` (radius `r` [m], landed at `c` [m]) at the end of an impact: a
+    /// hot impact boils off mass (the sphere shrinks, or leaves below its least mass), and it
+    /// may fracture. The sphere's radius now, or None if it left or broke.
+    fn age(
+        &mut self,
+        i: usize,
+        c: [f64; 3],
+        r: f64,
+        observer: &mut dyn Observer,
+    ) -> Result<Option<f64>> {
+        let Some(ageing) = self.ageing else {
+            return Ok(Some(r));
+        };
+        let t = self.t;
+        let mut r = r;
+        let b = &mut self.bodies[i];
+        if self.plate.hot && ageing.mass_loss > 0.0 {
+            b.hot_impacts += 1;
+            // M - n dm, not repeated subtraction: exact to round-off after any n.
+            let mass = self.sphere.mass - b.hot_impacts as f64 * ageing.mass_loss;
+            if mass < ageing.min_mass_fraction * self.sphere.mass {
+                b.death = Some(Cause::BoiledAway);
+                self.rapier.world.bodies[b.handle].set_enabled(false);
+                observer.death(&DeathRow {
+                    t,
+                    id: i,
+                    cause: Cause::BoiledAway,
+                    impacts: b.impacts,
+                    mass,
+                })?;
+                return Ok(None);
+            }
+            b.mass = mass;
+            b.params = self.params.with_mass(mass);
+            r = b.params.sphere.radius();
+            self.radii[i] = r;
+            let collider = &mut self.rapier.world.colliders[b.collider];
+            collider.set_shape(SharedShape::ball(r as f32));
+            collider.set_mass(mass as f32);
+        }
+        if let Some(k) = ageing.fracture_mean_impacts
+            && b.fracture_rng.random::<f64>() < 1.0 / k
+        {
+            // Broken, it lies where it landed and sticks (Supplementary Video 1,
+            // part 2): a fixed obstacle from now on.
+            b.death = Some(Cause::Fracture);
+            let p = self.plate.place(c, r, 0.0);
+            self.centres[i] = p;
+            self.vels[i] = [0.0; 3];
+            let body = &mut self.rapier.world.bodies[b.handle];
+            body.set_translation(Vector::new(p[0] as f32, p[1] as f32, p[2] as f32), true);
+            body.set_linvel(Vector::ZERO, true);
+            body.set_body_type(RigidBodyType::Fixed, true);
+            observer.death(&DeathRow {
+                t,
+                id: i,
+                cause: Cause::Fracture,
+                impacts: b.impacts,
+                mass: b.mass,
+            })?;
+            return Ok(None);
+        }
+        Ok(Some(r))
     }
 }
 

@@ -337,6 +337,8 @@ pub fn run_collected(scene: &Scene, opts: &RunOptions) -> Result<RunOutput> {
 impl World {
     /// Sets up a run: validates the options, builds (or reads) the response map if a level
     /// needs it, and places the spheres in a rapier world.
+    /// (~110 lines on purpose: the checks, the map, the bodies and the run's state in the order
+    /// a run is set up, read top to bottom; the state's struct literal alone is 40.)
     pub fn new(scene: &Scene, opts: &RunOptions) -> Result<World> {
         let wall = Instant::now();
         let fidelity = opts.fidelity.unwrap_or(scene.fidelity);
