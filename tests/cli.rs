@@ -511,3 +511,98 @@ fn streamed_tables_are_the_tables_of_the_whole_run() {
         );
     }
 }
+
+/// The stderr of a refusal (exit 2) of `args`.
+fn refused(args: &[&str]) -> String {
+    let out = run(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    err
+}
+
+#[test]
+fn flags_are_checked_before_any_input_is_read_and_named_as_flags() {
+    let missing = "/nonexistent/leidenfrost/tracks.csv";
+    let no_scene = "/nonexistent/leidenfrost/scene.toml";
+    // A library key (`pair_cutoff`) named as the flag, before the scene or the tracks are read.
+    for args in [
+        vec!["tracks", missing, "--pair-cutoff", "0"],
+        vec!["tracks", missing, "--scene", no_scene, "--pair-cutoff", "0"],
+    ] {
+        let err = refused(&args);
+        assert_eq!(
+            err.trim(),
+            "error: invalid --pair-cutoff = 0: accepted range is [1e-9, 1e3]",
+            "{args:?}"
+        );
+    }
+    // A directory where the tracks file should be: unreadable, and still the flag is named.
+    let dir = temp("tracks-dir");
+    std::fs::create_dir_all(&dir).unwrap();
+    let err = refused(&["tracks", dir.to_str().unwrap(), "--pair-cutoff", "-1"]);
+    assert!(err.contains("invalid --pair-cutoff = -1"), "{err}");
+    let err = refused(&["tracks", missing, "--pair-cutoff", "1", "--pair-bin", "2"]);
+    assert!(
+        err.contains("invalid --pair-bin = 2: accepted range is [1e-5, 1e0]"),
+        "{err}"
+    );
+    // The flag of a valid cutoff passes: the missing file is the error then.
+    let err = refused(&["tracks", missing, "--pair-cutoff", "0.1"]);
+    assert!(
+        err.contains("cannot read /nonexistent/leidenfrost/tracks.csv"),
+        "{err}"
+    );
+
+    // --threads: one check and one message for every command that takes it, before its input.
+    let plan = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/ensemble.toml");
+    let out_dir = temp("threads-ensemble");
+    let out_mp4 = temp("threads.mp4");
+    for args in [
+        vec!["run", no_scene, "--threads", "5000"],
+        vec![
+            "render",
+            no_scene,
+            "--out",
+            out_mp4.to_str().unwrap(),
+            "--threads",
+            "5000",
+        ],
+        vec![
+            "ensemble",
+            plan,
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--threads",
+            "5000",
+        ],
+    ] {
+        let err = refused(&args);
+        assert_eq!(
+            err.trim(),
+            "error: invalid --threads = 5000: accepted range is [0, 1024]",
+            "{args:?}"
+        );
+    }
+    assert!(!out_dir.exists(), "nothing written for a refused flag");
+    // The largest accepted count is not refused as a flag (the missing scene is the error).
+    let err = refused(&["run", no_scene, "--threads", "1024"]);
+    assert!(err.contains("cannot read"), "{err}");
+
+    // --duration before the scene; a scene's own duration is named by its file and line.
+    let err = refused(&["run", no_scene, "--duration", "5e-7"]);
+    assert!(
+        err.contains("invalid --duration = 0.0000005: accepted range is [1e-6, 1e5]"),
+        "{err}"
+    );
+    let scene = temp("short.toml");
+    std::fs::write(
+        &scene,
+        "duration = 5e-7\n[[spheres]]\nposition = [0, 0, 0.01]\n",
+    )
+    .unwrap();
+    let err = refused(&["run", scene.to_str().unwrap(), "--no-scene-outputs"]);
+    assert!(
+        err.contains("short.toml line 1: duration = 0.0000005") && !err.contains("--duration"),
+        "{err}"
+    );
+}

@@ -615,3 +615,37 @@ fn files_are_named_in_messages() {
     assert!(m.contains("missing.toml"), "{m}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// One range of the simulated time: what the scene check accepts, the world runs; just outside
+/// it, the scene check refuses with the key and line (not the world without a line).
+#[test]
+fn every_duration_the_scene_check_accepts_runs() {
+    use leidenfrost::world::scene::DURATION_RANGE;
+    use leidenfrost::world::sim::{RunOptions, run_collected};
+    let sphere = "[[spheres]]\nposition = [0, 0, 0.01]\n";
+    let [lo, hi] = DURATION_RANGE;
+    assert_eq!(
+        (lo, hi),
+        (1e-6, 1e5),
+        "the range scenes/README.md documents"
+    );
+    for d in [lo, 1e-3] {
+        let text = format!("duration = {d:e}\nfidelity = \"restitution\"\n{sphere}");
+        let scene =
+            parse_scene(&text, "ok.toml").unwrap_or_else(|e| panic!("duration {d:e} refused: {e}"));
+        let out = run_collected(&scene, &RunOptions::default())
+            .unwrap_or_else(|e| panic!("duration {d:e} accepted by the check but not run: {e}"));
+        // Whole world steps, at least one: within half a step of the duration asked for.
+        let (t, step) = (out.summary.duration, scene.world_step);
+        assert!(
+            (t - d).abs() <= 0.5 * step + 1e-15 || (d < step && t == step),
+            "{d:e}: ran {t:e}"
+        );
+    }
+    // The top of the range is accepted (running it would take hours).
+    assert!(parse_scene(&format!("duration = {hi:e}\n{sphere}"), "ok.toml").is_ok());
+    for d in [5e-7, lo * (1.0 - 1e-12), 0.0, -1.0, hi * (1.0 + 1e-12)] {
+        let m = assert_refused(&format!("duration = {d:e}\n{sphere}"), 1, "duration");
+        assert!(m.contains("[1e-6, 1e5]"), "{m}");
+    }
+}

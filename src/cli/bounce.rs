@@ -1,6 +1,7 @@
 //! Bounce sequences and the experiments' analysis: bounce, analyze.
 
-use super::{ModelArgs, NumericsArgs, flag_named, names, print, refuse_given};
+use super::shared::{JsonFlag, YesFlag};
+use super::{ModelArgs, NumericsArgs, names, print, refuse_given};
 use clap::{ArgMatches, Args};
 use leidenfrost::analysis::experiment::{self as ex, DEFAULT_BINS_PER_DECADE};
 use leidenfrost::bounce::{
@@ -77,12 +78,10 @@ pub struct BounceArgs {
     /// Write a 44.1 kHz WAV of the screech synthesised from the gap motion (silence in flight).
     #[arg(long)]
     audio: Option<PathBuf>,
-    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
@@ -135,7 +134,7 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
             ..BounceConfig::new(a.height, !a.cold)
         },
     };
-    cfg.params = a.model.params().map_err(flag_named)?;
+    cfg.params = a.model.params()?;
     cfg.numerics = a.numerics.numerics(m)?;
     cfg.rest_height = a.rest_height;
     cfg.fluctuations = a.fluctuations.then_some(Fluctuations {
@@ -160,9 +159,9 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
     super::confirm(
         "--bounces/--duration",
         impacts * leidenfrost::world::cost::impact(&cfg.params, &cfg.numerics, 1.0),
-        a.yes,
+        a.yes.yes,
     )?;
-    let seq = run_sequence(&cfg).map_err(flag_named)?;
+    let seq = run_sequence(&cfg)?;
     if let Some(path) = &a.out {
         out.csv(path, &seq.bounces)?;
     }
@@ -192,7 +191,7 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
     }
     out.commit()?;
     let value = serde_json::to_value(&seq).expect("sequence serialises");
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         let mut s = String::from("n  t_in_s  drop_m  rebound_m  energy_uJ  contact_ms  mass_g\n");
         for b in &seq.bounces {
             s += &format!(
@@ -247,9 +246,8 @@ pub struct AnalyzeArgs {
     /// Draw Fig. 2c (loss and injection vs drop height, their intersection) to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn analyze(a: AnalyzeArgs, m: &ArgMatches) -> Result<()> {
@@ -287,7 +285,7 @@ pub fn analyze(a: AnalyzeArgs, m: &ArgMatches) -> Result<()> {
         out.check("--plot", p)?;
     }
     let g = a.gravity;
-    leidenfrost::chain::check_gravity(g).map_err(flag_named)?;
+    leidenfrost::chain::check_gravity(g)?;
     check_range("--mass", a.mass, 1e-9, 1e3)?;
     check_range("--bins-per-decade", a.bins_per_decade, 0.5, 100.0)?;
     let sequences: Vec<Vec<ex::Contact>> = a
@@ -381,6 +379,6 @@ pub fn analyze(a: AnalyzeArgs, m: &ArgMatches) -> Result<()> {
         value["intersection_height"] = json!(cross);
     }
     out.commit()?;
-    print(a.json, value, || summary)?;
+    print(a.json.json, value, || summary)?;
     Ok(())
 }

@@ -16,8 +16,9 @@
 //!   one left by a killed run is removed by the next run of the member, under the member's lock.
 
 use super::print;
+use super::shared::{CacheDirFlag, JsonFlag, YesFlag};
 use leidenfrost::analysis::tracks::StatsOptions;
-use leidenfrost::error::{Error, Result, check_count};
+use leidenfrost::error::{Error, Result};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::table::CsvStream;
 use leidenfrost::world::ensemble::{
@@ -25,7 +26,7 @@ use leidenfrost::world::ensemble::{
     TRACK_COLUMNS,
 };
 use leidenfrost::world::sim::{
-    self, DeathRow, ImpactRow, MAX_THREADS, Observer, RunOptions, TrackRow, TrackSampler,
+    self, DeathRow, ImpactRow, Observer, RunOptions, TrackRow, TrackSampler,
 };
 use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
@@ -55,15 +56,12 @@ pub struct EnsembleArgs {
     /// Worker threads of each member's run (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
-    /// Directory of the response maps' cache (as for `run`).
-    #[arg(long)]
-    cache_dir: Option<PathBuf>,
-    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    cache_dir: CacheDirFlag,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 /// The name of a member's state in `--list`.
@@ -231,9 +229,9 @@ struct Report {
 }
 
 pub fn ensemble(a: EnsembleArgs) -> Result<()> {
-    let plan = ensemble::load_plan(&a.plan)?;
     let threads = a.threads.unwrap_or(0);
-    check_count("--threads", threads as u64, 0, MAX_THREADS)?;
+    sim::check_threads(threads)?;
+    let plan = ensemble::load_plan(&a.plan)?;
     let shard = match &a.shard {
         Some(s) => Shard::parse(s, "--shard")?,
         None => Shard::from_slurm_env()?.unwrap_or(Shard::ALL),
@@ -243,7 +241,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         let statuses: Vec<MemberState> = plan.members.iter().map(|m| status(&a.out, m)).collect();
         return list(&a, &plan, &statuses);
     }
-    let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
+    let cache_dir = a.cache_dir.dir()?;
     let mine: Vec<&Member> = plan.members.iter().filter(|m| shard.holds(m.id)).collect();
     let statuses: Vec<MemberState> = mine.iter().map(|m| status(&a.out, m)).collect();
     // Each member's stepping, and each response map to build once.
@@ -254,7 +252,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
             .map(|(m, _)| (&m.scene, m.scene.fidelity, m.scene.duration, 1.0)),
         Some(&cache_dir),
     );
-    super::confirm("the shard's members", estimate, a.yes)?;
+    super::confirm("the shard's members", estimate, a.yes.yes)?;
     // The expanded plan goes to DIR/plan.json: never over the plan or its scene.
     let plan_path = a.out.join("plan.json");
     let mut plan_out = Outputs::with_inputs([a.plan.as_path(), plan.scene_path.as_path()]);
@@ -383,7 +381,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         interrupted,
     } = report;
     print(
-        a.json,
+        a.json.json,
         json!({
             "shard": shard,
             "members": plan.members.len(),
@@ -542,7 +540,7 @@ fn run_member(m: &Member, dir: &Path, opts: &RunOptions) -> Result<bool> {
         o.remove("realtime_factor");
         o.remove("chain_wall_seconds");
         let stats = sampler.into_tracks().stats(
-            &StatsOptions::new(m.scene.sphere.diameter, super::tracks::arena_of(&m.scene)),
+            &StatsOptions::new(m.scene.sphere.diameter, super::shared::arena_of(&m.scene)),
             "the member's tracks",
         );
         o.insert(
@@ -592,21 +590,25 @@ fn list(a: &EnsembleArgs, plan: &Plan, statuses: &[MemberState]) -> Result<()> {
         .iter()
         .filter(|s| matches!(s, MemberState::Complete(_)))
         .count();
-    print(a.json, json!({ "members": rows, "complete": done }), || {
-        let mut t = format!("member point replicate status   {}\n", plan.axes.join(" "));
-        for (m, s) in plan.members.iter().zip(statuses) {
-            let vals: Vec<String> = m.params.iter().map(|(_, v)| cell(v)).collect();
-            t += &format!(
-                "{:6} {:5} {:9} {:8} {}\n",
-                m.id,
-                m.point,
-                m.replicate,
-                state_name(s),
-                vals.join(" ")
-            );
-        }
-        t + &format!("{done} of {} complete", plan.members.len())
-    })?;
+    print(
+        a.json.json,
+        json!({ "members": rows, "complete": done }),
+        || {
+            let mut t = format!("member point replicate status   {}\n", plan.axes.join(" "));
+            for (m, s) in plan.members.iter().zip(statuses) {
+                let vals: Vec<String> = m.params.iter().map(|(_, v)| cell(v)).collect();
+                t += &format!(
+                    "{:6} {:5} {:9} {:8} {}\n",
+                    m.id,
+                    m.point,
+                    m.replicate,
+                    state_name(s),
+                    vals.join(" ")
+                );
+            }
+            t + &format!("{done} of {} complete", plan.members.len())
+        },
+    )?;
     Ok(())
 }
 
@@ -629,9 +631,8 @@ pub struct MergeArgs {
     /// Merge members of different crate versions.
     #[arg(long)]
     allow_mixed_versions: bool,
-    /// Print one JSON object (members and points) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn merge(a: MergeArgs) -> Result<()> {
@@ -772,7 +773,7 @@ pub fn merge(a: MergeArgs) -> Result<()> {
     })?;
     out.commit()?;
     print(
-        a.json,
+        a.json.json,
         json!({
             "members": member_rows.iter().map(row_json).collect::<Vec<_>>(),
             "points": point_rows.iter().map(row_json).collect::<Vec<_>>(),

@@ -7,6 +7,7 @@ mod parts;
 pub mod progress;
 mod run;
 pub mod say;
+mod shared;
 mod single;
 mod tracks;
 
@@ -297,7 +298,7 @@ impl NumericsArgs {
             dt: self.dt,
             accuracy: self.accuracy,
         };
-        num.validate().map_err(flag_named)?;
+        num.validate()?;
         Ok(num)
     }
 }
@@ -322,15 +323,6 @@ pub fn refuse_given(m: &ArgMatches, ids: &[&str], why: &str) -> Result<()> {
             &format!("not given: the command does not use it ({why})"),
         )),
         None => Ok(()),
-    }
-}
-
-/// An unstable step of a command's numerics named as `--dt` (parameter keys are named at the
-/// boundary, [`dispatch`]).
-pub fn flag_named(e: Error) -> Error {
-    match e {
-        e @ Error::UnstableStep { .. } => e.with_step_field("--dt"),
-        other => other,
     }
 }
 

@@ -1,6 +1,6 @@
 //! `run`: a many-sphere scene in the rapier world.
 
-use super::tracks::CameraArgs;
+use super::shared::{CacheDirFlag, CameraArgs, JsonFlag, YesFlag};
 use super::{names, print};
 use clap::{Args, ValueEnum};
 use leidenfrost::analysis::tracks::read::{Units, read_tracks};
@@ -13,9 +13,7 @@ use leidenfrost::output::recording::{self, Recorder};
 use leidenfrost::output::table::CsvStream;
 use leidenfrost::world::response::MapSource;
 use leidenfrost::world::scene::{self, Fidelity};
-use leidenfrost::world::sim::{
-    self, DeathRow, ImpactRow, MAX_THREADS, Observer, RunOptions, TrackRow,
-};
+use leidenfrost::world::sim::{self, DeathRow, ImpactRow, Observer, RunOptions, TrackRow};
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -68,16 +66,12 @@ pub struct RunArgs {
     /// Ignore the output paths written in the scene file.
     #[arg(long)]
     no_scene_outputs: bool,
-    /// Directory of the response maps' cache (default: $LEIDENFROST_CACHE, else
-    /// $XDG_CACHE_HOME/leidenfrost, else ~/.cache/leidenfrost).
-    #[arg(long)]
-    cache_dir: Option<PathBuf>,
-    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    cache_dir: CacheDirFlag,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 /// When each sphere stopped bouncing [s], for the survival figure.
@@ -102,36 +96,12 @@ pub enum TracksFormat {
     Trackpy,
 }
 
-/// Where response maps are cached unless `--cache-dir` says: `$LEIDENFROST_CACHE`, else
-/// `$XDG_CACHE_HOME/leidenfrost`, else `~/.cache/leidenfrost`, else a folder in the system's
-/// temporary directory.
-pub fn default_cache_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("LEIDENFROST_CACHE") {
-        return PathBuf::from(d);
-    }
-    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
-        return PathBuf::from(d).join("leidenfrost");
-    }
-    if let Some(h) = std::env::var_os("HOME") {
-        return PathBuf::from(h).join(".cache").join("leidenfrost");
-    }
-    std::env::temp_dir().join("leidenfrost-cache")
-}
-
-/// The response maps' cache directory, `--cache-dir` (`given`) or [`default_cache_dir`],
-/// checked before the work: a directory, or one that can be created.
-pub fn cache_dir(given: Option<&std::path::Path>) -> Result<PathBuf> {
-    let dir = given.map_or_else(default_cache_dir, std::path::Path::to_path_buf);
-    let what = if given.is_some() {
-        "--cache-dir"
-    } else {
-        "the cache directory ($LEIDENFROST_CACHE, $XDG_CACHE_HOME/leidenfrost or ~/.cache/leidenfrost; or give --cache-dir)"
-    };
-    leidenfrost::output::files::check_directory(what, &dir)?;
-    Ok(dir)
-}
-
 pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
+    // The flags first, then the files they concern.
+    sim::check_threads(a.threads.unwrap_or(0))?;
+    if let Some(d) = a.duration {
+        scene::check_duration(d)?;
+    }
     let sc = scene::load_scene(&a.scene)?;
     if a.tracks_format == TracksFormat::Native && a.video_tracks.is_none() {
         super::refuse_given(
@@ -172,12 +142,8 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         .clone()
         .or_else(|| from_scene(&sc.output.survival_plot));
     let threads = a.threads.unwrap_or(0);
-    check_count("--threads", threads as u64, 0, MAX_THREADS)?;
     let duration = a.duration.unwrap_or(sc.duration);
-    if let Some(d) = a.duration {
-        leidenfrost::error::check_range("--duration", d, 1e-6, 1e5)?;
-    }
-    let cache_dir = cache_dir(a.cache_dir.as_deref())?;
+    let cache_dir = a.cache_dir.dir()?;
     super::confirm(
         "the run (spheres x duration / world_step, and the response maps to build)",
         leidenfrost::world::cost::run(
@@ -186,7 +152,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
             duration,
             Some(&cache_dir),
         ),
-        a.yes,
+        a.yes.yes,
     )?;
     let mut out =
         Outputs::with_inputs(std::iter::once(a.scene.as_path()).chain(a.video_tracks.as_deref()));
@@ -340,7 +306,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     }
     out.commit()?;
     print(
-        a.json,
+        a.json.json,
         serde_json::to_value(&s).expect("summary serialises"),
         || {
             format!(
@@ -383,16 +349,12 @@ pub struct MapErrorArgs {
     /// relative errors) as CSV.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Directory of the response maps' cache (as for `run`).
-    #[arg(long)]
-    cache_dir: Option<PathBuf>,
-    /// Run even if the work (the maps to build and the probes) is estimated above an hour of
-    /// wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    cache_dir: CacheDirFlag,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn map_error(a: MapErrorArgs) -> Result<()> {
@@ -404,7 +366,7 @@ pub fn map_error(a: MapErrorArgs) -> Result<()> {
         out.check("--out", p)?;
     }
     let spec = sc.map_spec();
-    let cache = cache_dir(a.cache_dir.as_deref())?;
+    let cache = a.cache_dir.dir()?;
     {
         use leidenfrost::world::cost;
         let maps: f64 = cost::maps(&sc, Fidelity::Map, Some(&cache))
@@ -417,7 +379,7 @@ pub fn map_error(a: MapErrorArgs) -> Result<()> {
         super::confirm(
             "the maps to build and --speeds probes",
             maps + probes as f64 * probe / cost::cores(),
-            a.yes,
+            a.yes.yes,
         )?;
     }
     // A signal stops the build and the probes (nothing written, exit 128 + the signal).
@@ -441,7 +403,7 @@ pub fn map_error(a: MapErrorArgs) -> Result<()> {
     out.commit()?;
     let masses = maps.masses.clone();
     print(
-        a.json,
+        a.json.json,
         serde_json::json!({
             "masses": masses,
             "speeds_tabulated": spec.points,

@@ -1,16 +1,17 @@
 //! Single-impact commands: impact, sweep, calibrate-kappa, converge, tradeoff, calibrate-alpha.
 
 use super::parts::ShardArgs;
-use super::{ModelArgs, NumericsArgs, flag_named, print, refuse_given};
+use super::shared::{JsonFlag, YesFlag};
+use super::{ModelArgs, NumericsArgs, print, refuse_given};
 use clap::{ArgMatches, Args};
 use leidenfrost::analysis::spectrum;
-use leidenfrost::chain::{ImpactConfig, run_impact};
+use leidenfrost::chain::{ImpactConfig, PAPER_MASSES, run_impact};
 use leidenfrost::error::{Result, check_range};
 use leidenfrost::material::impact_speed;
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::plot;
 use leidenfrost::studies::{
-    self, AlphaPlan, ConvergePlan, KappaPlan, REFERENCE_DT, SweepPlan, TradeoffPlan,
+    self, AlphaPlan, ConvergePlan, KappaPlan, PAPER_HEIGHT, REFERENCE_DT, SweepPlan, TradeoffPlan,
 };
 use serde_json::json;
 use std::path::PathBuf;
@@ -22,7 +23,7 @@ const NO_HERTZ: &str =
 #[derive(Args)]
 pub struct ImpactArgs {
     /// Drop height H [m], in [0, 100]: the chain touches the plate at sqrt(2 g H).
-    #[arg(long, default_value_t = 0.035)]
+    #[arg(long, default_value_t = PAPER_HEIGHT)]
     height: f64,
     /// Hot plate (215 C): the vapour law is on. The default.
     #[arg(long, conflicts_with = "cold")]
@@ -47,13 +48,10 @@ pub struct ImpactArgs {
     /// Draw Fig. 4c (gap vs time during contact, power spectrum inset) to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Run even if the impact (its steps times --n) is estimated above an hour of wall time
-    /// (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 /// With `auto`, the parameters at the smallest N that meets the accuracy target (measured over
@@ -71,7 +69,7 @@ fn level_of_detail(
         ..SweepPlan::default()
     }
     .heights()?;
-    let choice = studies::smallest_n(&params, num, &heights).map_err(flag_named)?;
+    let choice = studies::smallest_n(&params, num, &heights)?;
     let chosen = leidenfrost::chain::ChainParams {
         n: choice.n,
         ..params
@@ -114,7 +112,7 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
         out.check("--plot", p)?;
     }
     check_range("--height", a.height, 0.0, 100.0)?;
-    let params = a.model.params().map_err(flag_named)?;
+    let params = a.model.params()?;
     let num = a.numerics.numerics(m)?;
     super::confirm(
         "the impact (--n masses, steps of --dt or the automatic step)",
@@ -125,7 +123,7 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
             } else {
                 0.0
             },
-        a.yes,
+        a.yes.yes,
     )?;
     let (params, n_choice) = level_of_detail(params, &num, a.n_auto)?;
     let mut cfg = ImpactConfig::from_height(params, num, a.height, !a.cold);
@@ -133,7 +131,7 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
         check_range("--trace-interval", a.trace_interval, 1e-9, 1.0)?;
         cfg.trace_interval = Some(a.trace_interval);
     }
-    let imp = run_impact(&cfg).map_err(flag_named)?;
+    let imp = run_impact(&cfg)?;
     if let Some(path) = &a.trace {
         out.csv(path, &imp.trace)?;
     }
@@ -159,7 +157,7 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
     if let (Some(choice), serde_json::Value::Object(o)) = (&n_choice, &mut value) {
         o.insert("n_choice".into(), json!(choice));
     }
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         n_choice.as_ref().map_or(String::new(), describe_n_choice)
             + &format!(
                 "{} impact from H = {:.4} m (N = {}, {} stepper, {} steps of mean {:.3e} s: {}, {:.3} s wall)\n\
@@ -236,12 +234,10 @@ pub struct SweepArgs {
     hertz_plot: Option<PathBuf>,
     #[command(flatten)]
     shard: ShardArgs,
-    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
@@ -259,14 +255,14 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
             out.check(flag, p)?;
         }
     }
-    let params = a.model.params().map_err(flag_named)?;
+    let params = a.model.params()?;
     let num = a.numerics.numerics(m)?;
     let plan = SweepPlan {
         from: a.from,
         to: a.to,
         points: a.points,
     };
-    let heights = plan.heights().map_err(flag_named)?;
+    let heights = plan.heights()?;
     // Before any work, at --n (--n-auto's choice is no larger).
     super::confirm(
         "--points (at --n masses)",
@@ -277,11 +273,11 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
             } else {
                 0.0
             },
-        a.yes,
+        a.yes.yes,
     )?;
     let (params, n_choice) = level_of_detail(params, &num, a.n_auto)?;
     let runs = studies::sweep_runs(&params, &heights);
-    let Some(results) = a.shard.execute("sweep", &num, &runs).map_err(flag_named)? else {
+    let Some(results) = a.shard.execute("sweep", &num, &runs)? else {
         return Ok(());
     };
     let points = studies::sweep_points(&params, &results);
@@ -316,7 +312,7 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
         "n": params.n,
         "n_choice": n_choice,
     });
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         let mut s = n_choice.as_ref().map_or(String::new(), describe_n_choice);
         s += "drop_height_m  rebound_cold_m  rebound_hot_m  loss_uJ  injection_uJ\n";
         for p in &points {
@@ -361,12 +357,10 @@ pub struct CalibrateArgs {
     plot: Option<PathBuf>,
     #[command(flatten)]
     shard: ShardArgs,
-    /// Run even if the work is estimated above an hour of wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
@@ -383,7 +377,7 @@ pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
     if let Some(p) = &a.plot {
         out.check("--plot", p)?;
     }
-    let params = a.model.params().map_err(flag_named)?;
+    let params = a.model.params()?;
     let num = a.numerics.numerics(m)?;
     let plan = KappaPlan {
         kappa_from: a.kappa_from,
@@ -397,16 +391,12 @@ pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
     super::confirm(
         "--kappas x --heights",
         leidenfrost::world::cost::impacts(impacts / a.shard.share()),
-        a.yes,
+        a.yes.yes,
     )?;
     let kappas = plan.kappa_grid()?;
     let heights = plan.height_grid()?;
     let runs = studies::kappa_runs(&params, &kappas, &heights);
-    let Some(results) = a
-        .shard
-        .execute("calibrate-kappa", &num, &runs)
-        .map_err(flag_named)?
-    else {
+    let Some(results) = a.shard.execute("calibrate-kappa", &num, &runs)? else {
         return Ok(());
     };
     let points = studies::kappa_points(&params, &kappas, &heights, &results);
@@ -431,7 +421,7 @@ pub fn calibrate_kappa(a: CalibrateArgs, m: &ArgMatches) -> Result<()> {
         "hertz_mean_force": hertz,
         "curve": points,
     });
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         let mut s = String::from("kappa_N  residual_N2  max_rel_error\n");
         for p in &points {
             s += &format!(
@@ -459,13 +449,10 @@ pub struct ConvergeArgs {
     /// Draw Supp. Fig. 6c-d to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Run even if the impacts (two per N of --ns) are estimated above an hour of wall time
-    /// (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn converge(a: ConvergeArgs, m: &ArgMatches) -> Result<()> {
@@ -476,7 +463,7 @@ pub fn converge(a: ConvergeArgs, m: &ArgMatches) -> Result<()> {
         out.check("--plot", p)?;
     }
     check_range("--height", a.height, 0.0, 100.0)?;
-    let params = a.model.params().map_err(flag_named)?;
+    let params = a.model.params()?;
     let num = a.numerics.numerics(m)?;
     let plan = ConvergePlan {
         height: a.height,
@@ -499,15 +486,15 @@ pub fn converge(a: ConvergeArgs, m: &ArgMatches) -> Result<()> {
     super::confirm(
         "--ns",
         leidenfrost::world::cost::impact_runs(&runs, &num),
-        a.yes,
+        a.yes.yes,
     )?;
-    let points = studies::converge(&params, &num, &plan).map_err(flag_named)?;
+    let points = studies::converge(&params, &num, &plan)?;
     if let Some(path) = &a.plot {
         out.write(path, |tmp| plot::supp_fig6(tmp, &points))?;
     }
     out.commit()?;
     let value = json!({ "drop_height": a.height, "points": points });
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         let mut s = String::from("N  loss_uJ  injection_uJ  gap_frequency_Hz  max_gap_um\n");
         for p in &points {
             s += &format!(
@@ -547,20 +534,20 @@ pub struct TradeoffArgs {
     /// Write the rows as CSV.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Run even if the settings' impacts (at --height, and a hot and a cold one per further
-    /// height) are estimated above an hour of wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
     refuse_given(
         m,
         &["n"],
-        "its plan sets N: 201 for the reference and the steps, 51, 101, 151 and 401 beside",
+        &format!(
+            "its plan sets N: {PAPER_MASSES} for the reference and the steps, 51, 101, 151 and 401 \
+             beside"
+        ),
     )?;
     refuse_given(m, &["youngs_modulus"], NO_HERTZ)?;
     let mut out = Outputs::new();
@@ -571,7 +558,7 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
         out.check("--plot", p)?;
     }
     check_range("--height", a.height, 0.0, 100.0)?;
-    let params = a.model.params().map_err(flag_named)?;
+    let params = a.model.params()?;
     for &h in &a.error_heights {
         check_range("--error-heights", h, 0.0, 100.0)?;
     }
@@ -590,11 +577,7 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
         // to `repeats` times), and a hot and a cold one at each further height, one core each.
         use leidenfrost::world::cost;
         let speed = |h: f64| leidenfrost::material::impact_speed(h, params.gravity);
-        let reference = studies::TradeoffSetting::fixed(
-            leidenfrost::chain::Stepper::Explicit,
-            201,
-            REFERENCE_DT,
-        );
+        let reference = studies::TradeoffSetting::reference();
         let seconds: f64 = std::iter::once(&reference)
             .chain(&plan.settings)
             .map(|s| {
@@ -608,9 +591,9 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
                         / cost::cores()
             })
             .sum();
-        super::confirm("--error-heights/--sweep-heights", seconds, a.yes)?;
+        super::confirm("--error-heights/--sweep-heights", seconds, a.yes.yes)?;
     }
-    let (rows, refused) = studies::tradeoff(&params, &plan).map_err(flag_named)?;
+    let (rows, refused) = studies::tradeoff(&params, &plan)?;
     if let Some(path) = &a.out {
         out.csv(path, &rows)?;
     }
@@ -621,7 +604,7 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
     let default = rows.iter().find(|r| r.default);
     let value = json!({
         "drop_height": a.height,
-        "reference": { "stepper": "explicit", "policy": "fixed", "dt": REFERENCE_DT, "n": 201 },
+        "reference": { "stepper": "explicit", "policy": "fixed", "dt": REFERENCE_DT, "n": PAPER_MASSES },
         "rows": rows,
         "default_speedup": default.map(|r| r.speedup),
         "default_rebound_error": default.map(|r| r.rebound_error),
@@ -630,7 +613,7 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
         "default_worst_injection_error": default.and_then(|r| r.worst_injection_error),
         "refused": refused,
     });
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         let mut s = String::from(
             "stepper  policy    N    target   dt_s (min-max)              wall_s    steps    \
              rebound_err  injection_err  speedup\n",
@@ -691,13 +674,10 @@ pub struct CalibrateAlphaArgs {
     model: ModelArgs,
     #[command(flatten)]
     numerics: NumericsArgs,
-    /// Run even if the search (sweeps of 31 hot impacts at each alpha tried) is estimated above
-    /// an hour of wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn calibrate_alpha(a: CalibrateAlphaArgs, m: &ArgMatches) -> Result<()> {
@@ -707,7 +687,7 @@ pub fn calibrate_alpha(a: CalibrateAlphaArgs, m: &ArgMatches) -> Result<()> {
         "it searches alpha between --alpha-from and --alpha-to",
     )?;
     refuse_given(m, &["youngs_modulus"], NO_HERTZ)?;
-    let params = a.model.params().map_err(flag_named)?;
+    let params = a.model.params()?;
     let num = a.numerics.numerics(m)?;
     let plan = AlphaPlan {
         steady_height: a.steady_height,
@@ -725,12 +705,12 @@ pub fn calibrate_alpha(a: CalibrateAlphaArgs, m: &ArgMatches) -> Result<()> {
         super::confirm(
             "--alpha-from/--alpha-to (at --n masses)",
             sweeps * leidenfrost::world::cost::impact_runs(&runs, &num),
-            a.yes,
+            a.yes.yes,
         )?;
     }
-    let cal = studies::calibrate_alpha(&params, &num, &plan).map_err(flag_named)?;
+    let cal = studies::calibrate_alpha(&params, &num, &plan)?;
     let value = serde_json::to_value(&cal).expect("serialises");
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         format!(
             "alpha = {:.4e} Pa/s puts the equilibrium at {:.4} m (target {:.4} m{}); \
              alphas from {:.4e} to {:.4e} Pa/s give it within {:.1} mm; the paper uses 1.5e8 Pa/s",

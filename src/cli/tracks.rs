@@ -1,18 +1,18 @@
 //! Tracks against video: `tracks` (statistics of tracks, filmed or simulated), `render` (the
 //! top-down video a camera would film) and `calibrate-kicks` (the kick model fitted to a video).
 
+use super::shared::{CacheDirFlag, CameraArgs, JsonFlag, YesFlag, arena_of};
 use super::{names, print};
 use clap::Args;
 use leidenfrost::analysis::tracks::read::{Format, Units, read_tracks};
 use leidenfrost::analysis::tracks::{Arena, StatsOptions, TrackStats, Tracks};
 use leidenfrost::error::{Result, check_range};
 use leidenfrost::material::Sphere;
-use leidenfrost::output::camera::{Camera, DEFAULT_FPS, DEFAULT_SIZE, FrameSampler, TrackpyWriter};
+use leidenfrost::output::camera::{FrameSampler, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::plot;
 use leidenfrost::output::video::{ImageSink, Look, PngSequence, Renderer};
 use leidenfrost::world::calibrate::{self, KickSearch};
-use leidenfrost::world::plate::{Plate, PlateShape};
 use leidenfrost::world::scene::{self, Fidelity, Scene};
 use leidenfrost::world::sim::{self, RunOptions};
 use serde_json::json;
@@ -45,49 +45,6 @@ impl std::str::FromStr for Pair {
 
 /// The bundled Fig. 1a scene, the default of `calibrate-kicks`.
 const FIG1A: &str = include_str!("../../scenes/fig1a.toml");
-
-/// The camera's flags, shared by `render`, `run --tracks-format trackpy` and the readers of
-/// trackpy files.
-#[derive(Args, Clone, Debug)]
-pub struct CameraArgs {
-    /// Frames per second of the camera (trackpy files: of the video).
-    #[arg(long, default_value_t = DEFAULT_FPS)]
-    pub fps: f64,
-    /// Image width [px] (even).
-    #[arg(long, default_value_t = DEFAULT_SIZE)]
-    pub width: u32,
-    /// Image height [px] (even).
-    #[arg(long, default_value_t = DEFAULT_SIZE)]
-    pub height: u32,
-    /// Size of a pixel on the plate [m]; default: the plate fills the image with a 5 % margin.
-    #[arg(long)]
-    pub metres_per_pixel: Option<f64>,
-}
-
-impl CameraArgs {
-    /// The camera over `plate`, validated.
-    pub fn camera(&self, plate: &Plate) -> Result<Camera> {
-        let mut cam = Camera::fitting(plate, self.fps, self.width, self.height);
-        if let Some(m) = self.metres_per_pixel {
-            cam.metres_per_pixel = m;
-        }
-        cam.validate("--")?;
-        Ok(cam)
-    }
-}
-
-/// Where the centres move for the statistics: the plate less a sphere radius.
-pub(super) fn arena_of(scene: &Scene) -> Arena {
-    let inner = scene.plate.radius - scene.sphere.radius();
-    let wall = scene.plate.rim_height > 0.0;
-    match scene.plate.shape {
-        PlateShape::Flat => Arena::Square { half: inner, wall },
-        PlateShape::Dish => Arena::Disc {
-            radius: inner,
-            wall,
-        },
-    }
-}
 
 #[derive(Args)]
 pub struct TracksArgs {
@@ -130,9 +87,8 @@ pub struct TracksArgs {
     /// Draw the statistics of every file overlaid (MSD, VACF, speeds, g(r)) to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 /// The statistics options and units of a `tracks`-like command.
@@ -159,18 +115,29 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
     if let Some(p) = &a.plot {
         out.check("--plot", p)?;
     }
-    let (mut opts, _) = stats_setup(a.scene.as_deref(), a.diameter, a.max_lag)?;
-    opts.subtract_drift = a.subtract_drift;
-    opts.pair_cutoff = a.pair_cutoff;
-    opts.pair_bin = a.pair_bin;
     let units = Units {
         metres_per_pixel: a.metres_per_pixel,
         fps: a.fps,
         origin_px: a.origin_px.map_or((0.0, 0.0), |p| (p.0, p.1)),
     };
-    // Every flag is checked before any file is read.
-    opts.validate()?;
+    // Every flag is checked before any file (the scene, the tracks) is read; the defaults that
+    // follow from the scene's diameter are checked once it is read.
+    let given = StatsOptions {
+        max_lag: a.max_lag,
+        pair_cutoff: a.pair_cutoff,
+        pair_bin: a.pair_bin,
+        ..StatsOptions::new(Sphere::default().diameter, Arena::BoundingBox)
+    };
+    given.validate_given()?;
     units.validate()?;
+    if let Some(d) = a.diameter {
+        check_range("--diameter", d, 1e-6, 10.0)?;
+    }
+    let (mut opts, _) = stats_setup(a.scene.as_deref(), a.diameter, a.max_lag)?;
+    opts.subtract_drift = a.subtract_drift;
+    opts.pair_cutoff = a.pair_cutoff;
+    opts.pair_bin = a.pair_bin;
+    opts.validate()?;
     let mut sets: Vec<(String, Format, TrackStats)> = Vec::new();
     for f in &a.files {
         let name = f.display().to_string();
@@ -196,7 +163,7 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
         "comparisons": comparisons,
         "wall_seconds": start.elapsed().as_secs_f64(),
     });
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         let mut s = String::new();
         for (n, _, st) in &sets {
             s += &format!(
@@ -273,16 +240,12 @@ pub struct RenderArgs {
     /// Worker threads for the contacts (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Directory of the response maps' cache.
-    #[arg(long)]
-    cache_dir: Option<PathBuf>,
-    /// Run even if the work (the run, the maps to build, the frames) is estimated above an hour
-    /// of wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    cache_dir: CacheDirFlag,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 /// Instants per frame for a motion blur over `blur` of the frame interval (odd, so the middle
@@ -317,11 +280,16 @@ impl ImageSink for Images {
 }
 
 pub fn render(a: RenderArgs) -> Result<()> {
-    let sc = scene::load_scene(&a.scene)?;
-    let camera = a.camera.camera(&sc.plate)?;
+    // The flags first, then the scene they concern.
     check_range("--jitter-px", a.jitter_px, 0.0, 1e3)?;
     check_range("--pixel-noise", a.pixel_noise, 0.0, 255.0)?;
     check_range("--blur", a.blur, 0.0, 1.0)?;
+    sim::check_threads(a.threads.unwrap_or(0))?;
+    if let Some(d) = a.duration {
+        scene::check_duration(d)?;
+    }
+    let sc = scene::load_scene(&a.scene)?;
+    let camera = a.camera.camera(&sc.plate)?;
     let mp4 = a.out.extension().is_some_and(|e| e == "mp4");
     let mut out = Outputs::with_inputs([a.scene.as_path()]);
     if mp4 {
@@ -333,9 +301,8 @@ pub fn render(a: RenderArgs) -> Result<()> {
         out.check("--truth", t)?;
     }
     let duration = a.duration.unwrap_or(sc.duration);
-    check_range("--duration", duration, 1e-6, 1e5)?;
     let frames = (duration * camera.fps).floor() as u64 + 1;
-    let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
+    let cache_dir = a.cache_dir.dir()?;
     {
         use leidenfrost::world::cost;
         let fidelity = a.fidelity.unwrap_or(sc.fidelity);
@@ -349,7 +316,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
                     subframes(a.blur),
                     mp4,
                 ),
-            a.yes,
+            a.yes.yes,
         )?;
     }
     let tmp = out.reserve(&a.out);
@@ -400,7 +367,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
             "render interrupted at t = {:.3} s of {duration} s: no output written",
             summary.duration
         );
-        if a.json {
+        if a.json.json {
             print(
                 true,
                 json!({ "interrupted": true, "duration": summary.duration, "out": null }),
@@ -425,7 +392,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
         "truth": a.truth,
         "run": summary,
     });
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         format!(
             "{} frames of {}x{} px at {} fps ({} m per pixel, plate centre at pixel {:?}) to {}",
             written,
@@ -486,16 +453,12 @@ pub struct CalibrateKicksArgs {
     /// without --scene).
     #[arg(long, value_parser = names::<Fidelity>(&Fidelity::NAMES))]
     fidelity: Option<Fidelity>,
-    /// Directory of the response maps' cache.
-    #[arg(long)]
-    cache_dir: Option<PathBuf>,
-    /// Run even if the work (every evaluation's run, and the response maps to build) is
-    /// estimated above an hour of wall time (otherwise refused).
-    #[arg(long)]
-    yes: bool,
-    /// Print one JSON object (SI units) instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    cache_dir: CacheDirFlag,
+    #[command(flatten)]
+    yes: YesFlag,
+    #[command(flatten)]
+    json: JsonFlag,
 }
 
 pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
@@ -527,7 +490,7 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         fps: KickSearch::default().fps,
     };
     search.validate()?;
-    let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
+    let cache_dir = a.cache_dir.dir()?;
     {
         // Before any work: each evaluation is a run of the scene for --duration.
         let fidelity = a.fidelity.unwrap_or(sc.fidelity);
@@ -545,7 +508,7 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
                 [(&sc, fidelity, a.duration, search.evaluations() as f64)],
                 Some(&cache_dir),
             ),
-            a.yes,
+            a.yes.yes,
         )?;
     }
     let (video_tracks, _): (Tracks, Format) = read_tracks(&a.video_tracks, &units)?;
@@ -568,7 +531,7 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         "fit": fit,
         "wall_seconds": start.elapsed().as_secs_f64(),
     });
-    print(a.json, value, || {
+    print(a.json.json, value, || {
         format!(
             "kicks.fraction = {:.4} +- {:.4}, kicks.retention = {:.4} +- {:.4} (objective {:.4}: \
              speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}; persistence {}) after {} runs",

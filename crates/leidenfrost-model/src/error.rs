@@ -89,6 +89,10 @@ pub enum Error {
     Interrupted(String),
 }
 
+/// The key an unstable step is named by in the library, before a front end names it as its
+/// user gave it ([`Error::named_key`], [`Error::with_step_field`]).
+pub const STEP_KEY: &str = "dt";
+
 /// Shorthand for results of this project.
 pub type Result<T> = std::result::Result<T, Error>;
 
@@ -111,14 +115,29 @@ impl Error {
         }
     }
 
-    /// The same error with a parameter's key named by `name(key)` (e.g. its flag), as an
-    /// [`Error::InvalidParameter`]; other errors are returned unchanged.
+    /// The same error with a parameter's key named by `name(key)` (e.g. its flag): an
+    /// [`Error::InvalidKey`] becomes an [`Error::InvalidParameter`], and an unstable step the
+    /// library names by its key (`dt`) is named `name("dt")`; other errors, and steps already
+    /// named where they were given (`model.dt`), are returned unchanged.
     pub fn named_key(self, name: impl FnOnce(&str) -> String) -> Self {
         match self {
             Error::InvalidKey { key, value, range } => Error::InvalidParameter {
                 field: name(&key),
                 value,
                 range,
+            },
+            Error::UnstableStep {
+                field,
+                dt,
+                limit,
+                stepper,
+                context,
+            } if field == STEP_KEY => Error::UnstableStep {
+                field: name(&field),
+                dt,
+                limit,
+                stepper,
+                context,
             },
             other => other,
         }

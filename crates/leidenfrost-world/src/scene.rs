@@ -28,6 +28,20 @@ const MAX_PLACEMENT_TRIES: usize = 10_000;
 /// Most spheres a scene may hold (explicit plus spawned).
 const MAX_SPHERES: usize = 100_000;
 
+/// Accepted range of a run's simulated time [s]: a scene's `duration`, `--duration` and
+/// [`crate::sim::World::new`] check this one range, so a scene the check accepts runs.
+pub const DURATION_RANGE: [f64; 2] = [1e-6, 1e5];
+
+/// Refuses a simulated time [s] outside [`DURATION_RANGE`], named by its key `duration`.
+pub fn check_duration(duration: f64) -> Result<()> {
+    leidenfrost_model::error::check_range(
+        "duration",
+        duration,
+        DURATION_RANGE[0],
+        DURATION_RANGE[1],
+    )
+}
+
 /// What the README calls the schema, for messages on malformed files.
 const SCHEMA: &str = "a scene as documented in scenes/README.md";
 
@@ -104,7 +118,7 @@ impl std::str::FromStr for Fidelity {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Scene {
-    /// Simulated time [s], in (0, 1e5].
+    /// Simulated time [s], in [1e-6, 1e5] ([`DURATION_RANGE`]).
     pub duration: f64,
     /// Time step of the rigid-body world (rapier) [s], in [1e-6, 1e-2].
     pub world_step: f64,
@@ -612,7 +626,7 @@ impl Scene {
                 &format!("[0, {}] (2^63 - 1)", i64::MAX),
             ));
         }
-        loc.range_open("duration", self.duration, 0.0, 1e5)?;
+        check_duration(self.duration).map_err(|e| loc.locate(e, |f| f.to_string()))?;
         loc.range("world_step", self.world_step, 1e-6, 1e-2)?;
         leidenfrost_model::chain::check_gravity(self.gravity)
             .map_err(|e| loc.locate(e, |f| f.to_string()))?;
@@ -1043,19 +1057,6 @@ impl<'a> Locator<'a> {
                 &self.field(path),
                 value,
                 &format!("[{lo:e}, {hi:e}]"),
-            ))
-        }
-    }
-
-    /// `value` in (lo, hi], else an error naming `path` and its line.
-    fn range_open(&self, path: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
-        if value.is_finite() && value > lo && value <= hi {
-            Ok(())
-        } else {
-            Err(Error::invalid(
-                &self.field(path),
-                value,
-                &format!("({lo:e}, {hi:e}]"),
             ))
         }
     }

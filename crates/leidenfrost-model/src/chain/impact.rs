@@ -309,7 +309,7 @@ impl ImpactRun {
                 };
                 if dt > limit {
                     return Err(Error::UnstableStep {
-                        field: "dt".into(),
+                        field: crate::error::STEP_KEY.into(),
                         dt,
                         limit,
                         stepper: num.stepper.name().into(),

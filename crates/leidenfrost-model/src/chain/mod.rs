@@ -28,6 +28,10 @@ use serde::{Deserialize, Serialize};
 /// Fewest and most masses a chain may have.
 pub const MASSES_RANGE: [u64; 2] = [3, 100_000];
 
+/// The paper's number of masses N [-] (Fig. 4): the default chain, and the reference the studies
+/// compare other N with.
+pub const PAPER_MASSES: usize = 201;
+
 /// Parameters of the chain model. Defaults are the paper's (Fig. 4 caption, Supplementary Text,
 /// with the erratum m = M/N). Each field's name is the parameter's one name: the command-line
 /// flag (`--kappa`) and the scene key (`model.kappa`) are spelled the same.
@@ -60,7 +64,7 @@ impl Default for ChainParams {
     fn default() -> Self {
         ChainParams {
             sphere: Sphere::default(),
-            n: 201,
+            n: PAPER_MASSES,
             kappa: 0.6,
             ks_factor: 1e5,
             beta_s: 500.0,

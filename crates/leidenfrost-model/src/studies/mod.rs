@@ -4,10 +4,13 @@
 mod presets;
 
 pub use presets::{
-    AlphaPlan, ConvergePlan, KappaPlan, MAX_KAPPA_IMPACTS, SweepPlan, TradeoffPlan, TradeoffSetting,
+    AlphaPlan, ConvergePlan, KappaPlan, MAX_KAPPA_IMPACTS, PAPER_HEIGHT, SweepPlan, TradeoffPlan,
+    TradeoffSetting,
 };
 
-use crate::chain::{ChainParams, ImpactConfig, ImpactResult, Numerics, Stepper, run_impact};
+use crate::chain::{
+    ChainParams, ImpactConfig, ImpactResult, Numerics, PAPER_MASSES, Stepper, run_impact,
+};
 use crate::error::{Error, Result};
 use crate::grid::log_space;
 use crate::material::impact_speed;
@@ -368,6 +371,13 @@ pub struct TradeoffRow {
 /// The reference of the trade: explicit stepper, dt = 1e-8 s, N = 201.
 pub const REFERENCE_DT: f64 = 1e-8;
 
+impl TradeoffSetting {
+    /// The trade's reference: the explicit stepper at [`REFERENCE_DT`] with the paper's N.
+    pub fn reference() -> Self {
+        TradeoffSetting::fixed(Stepper::Explicit, PAPER_MASSES, REFERENCE_DT)
+    }
+}
+
 /// A setting of the trade that the stepper refused, with the reason.
 #[derive(Debug, Clone, Serialize)]
 pub struct RefusedSetting {
@@ -404,7 +414,7 @@ pub fn tradeoff(
     plan: &TradeoffPlan,
 ) -> Result<(Vec<TradeoffRow>, Vec<RefusedSetting>)> {
     let height = plan.height;
-    let reference = TradeoffSetting::fixed(Stepper::Explicit, 201, REFERENCE_DT);
+    let reference = TradeoffSetting::reference();
     let mut refused = Vec::new();
     let mut rows: Vec<TradeoffRow> = Vec::new();
     let mg = params.sphere.mass * params.gravity;

@@ -1,9 +1,13 @@
 //! The studies' designs as the paper ran them (or as this project reproduces them): drop
 //! heights, grids and plans. The command line and the examples both start from these.
 
-use crate::chain::{DEFAULT_ACCURACY, Numerics, StepPolicy, Stepper};
+use crate::chain::{DEFAULT_ACCURACY, Numerics, PAPER_MASSES, StepPolicy, Stepper};
 use crate::error::{Error, Result, check_count, check_range};
 use crate::grid::{lin_space, log_space};
+
+/// The paper's height [m]: the drop height of its Fig. 4c impact and the steady bounce height of
+/// its experiments (3.5 cm); the default of `impact`, `converge`, `tradeoff` and `calibrate-alpha`.
+pub const PAPER_HEIGHT: f64 = 0.035;
 
 /// Drop heights of Fig. 4d: `points` heights from `from` to `to` [m], log-spaced.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -130,8 +134,8 @@ pub struct ConvergePlan {
 impl Default for ConvergePlan {
     fn default() -> Self {
         ConvergePlan {
-            ns: vec![11, 21, 51, 101, 201, 401],
-            height: 0.035,
+            ns: vec![11, 21, 51, 101, PAPER_MASSES, 401],
+            height: PAPER_HEIGHT,
         }
     }
 }
@@ -199,25 +203,25 @@ impl Default for TradeoffPlan {
         use Stepper::{Explicit, Implicit};
         let mut settings = vec![TradeoffSetting::chosen(
             Implicit,
-            201,
+            PAPER_MASSES,
             Adaptive,
             DEFAULT_ACCURACY,
         )];
         for a in [1e-4, 3e-4, 1e-3, 1e-2, 3e-2] {
-            settings.push(TradeoffSetting::chosen(Implicit, 201, Adaptive, a));
+            settings.push(TradeoffSetting::chosen(Implicit, PAPER_MASSES, Adaptive, a));
         }
         for a in [1e-3, DEFAULT_ACCURACY, 1e-2] {
-            settings.push(TradeoffSetting::chosen(Implicit, 201, Fixed, a));
+            settings.push(TradeoffSetting::chosen(Implicit, PAPER_MASSES, Fixed, a));
         }
         for dt in [1e-7, 3e-7, 1e-6, 3e-6, 1e-5] {
-            settings.push(TradeoffSetting::fixed(Implicit, 201, dt));
+            settings.push(TradeoffSetting::fixed(Implicit, PAPER_MASSES, dt));
         }
         for dt in [2e-8, 3e-8, 5e-8] {
-            settings.push(TradeoffSetting::fixed(Explicit, 201, dt));
+            settings.push(TradeoffSetting::fixed(Explicit, PAPER_MASSES, dt));
         }
         settings.push(TradeoffSetting::chosen(
             Explicit,
-            201,
+            PAPER_MASSES,
             Adaptive,
             DEFAULT_ACCURACY,
         ));
@@ -232,7 +236,7 @@ impl Default for TradeoffPlan {
             }
         }
         TradeoffPlan {
-            height: 0.035,
+            height: PAPER_HEIGHT,
             settings,
             repeats: 5,
             error_heights: Vec::new(),
@@ -256,7 +260,7 @@ pub struct AlphaPlan {
 impl Default for AlphaPlan {
     fn default() -> Self {
         AlphaPlan {
-            steady_height: 0.035,
+            steady_height: PAPER_HEIGHT,
             tolerance: 1e-3,
             alpha_from: 1e7,
             alpha_to: 1e10,

@@ -298,7 +298,7 @@ pub fn tradeoff(path: &Path, rows: &[TradeoffRow]) -> Result<()> {
             Some(a) => format!("a {}", sci(a)),
             None => sci(r.dt),
         };
-        if r.n != 201 {
+        if r.n != leidenfrost_model::chain::PAPER_MASSES {
             text += &format!(", N {}", r.n);
         }
         text

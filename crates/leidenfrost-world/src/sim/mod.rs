@@ -27,7 +27,7 @@ use crate::scene::{Ageing, Fidelity, Scene};
 use contact::{Contact, Normal};
 use leidenfrost_model::bounce::DEFAULT_REST_HEIGHT;
 use leidenfrost_model::chain::{ChainParams, ImpactConfig, ImpactRun, Numerics};
-use leidenfrost_model::error::{Error, Result, check_count, check_range};
+use leidenfrost_model::error::{Error, Result, check_count};
 use leidenfrost_model::material::Sphere;
 use leidenfrost_model::progress;
 use rand::{Rng, SeedableRng};
@@ -49,6 +49,11 @@ const TRACE_INTERVAL: f64 = 2e-5;
 
 /// Most worker threads a run may ask for.
 pub const MAX_THREADS: u64 = 1024;
+
+/// Refuses more worker threads than [`MAX_THREADS`] (0: all cores), named `threads`.
+pub fn check_threads(threads: usize) -> Result<()> {
+    check_count("threads", threads as u64, 0, MAX_THREADS)
+}
 
 /// Normal-response model of one sphere's impacts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -347,8 +352,8 @@ impl World {
         let wall = Instant::now();
         let fidelity = opts.fidelity.unwrap_or(scene.fidelity);
         let duration = opts.duration.unwrap_or(scene.duration);
-        check_range("duration", duration, 1e-6, 1e5)?;
-        check_count("threads", opts.threads as u64, 0, MAX_THREADS)?;
+        crate::scene::check_duration(duration)?;
+        check_threads(opts.threads)?;
         let plate = scene.plate;
         let sphere = scene.sphere;
         let g = scene.gravity;

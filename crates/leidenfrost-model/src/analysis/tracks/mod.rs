@@ -106,6 +106,21 @@ pub struct StatsOptions {
 /// Most bins of g(r) (`pair_cutoff / pair_bin`) [-]: the histogram is sized by them.
 pub const MAX_PAIR_BINS: f64 = 1e5;
 
+/// Accepted range of g(r)'s largest distance [m].
+pub const PAIR_CUTOFF_RANGE: [f64; 2] = [1e-9, 1e3];
+
+/// Refuses a cutoff outside [`PAIR_CUTOFF_RANGE`] or a bin width outside
+/// [cutoff / [`MAX_PAIR_BINS`], cutoff], named `pair_cutoff` and `pair_bin`.
+fn check_pair_range(cutoff: f64, bin: f64) -> Result<()> {
+    crate::error::check_range(
+        "pair_cutoff",
+        cutoff,
+        PAIR_CUTOFF_RANGE[0],
+        PAIR_CUTOFF_RANGE[1],
+    )?;
+    crate::error::check_range("pair_bin", bin, cutoff / MAX_PAIR_BINS, cutoff)
+}
+
 /// Most MSD values held at once: lags summed over particles, each lag the smaller of the
 /// longest lag and the particle's span [-] (with its pair count and weight, ~1.2 GB).
 pub const MAX_LAG_VALUES: u64 = 50_000_000;
@@ -125,14 +140,30 @@ impl StatsOptions {
     /// they set is bounded here: g(r) has at most [`MAX_PAIR_BINS`] bins.
     pub fn validate(&self) -> Result<()> {
         crate::error::check_range("diameter", self.diameter, 1e-9, 1e3)?;
+        self.validate_given()?;
+        let (cutoff, bin) = self.pair_range();
+        check_pair_range(cutoff, bin)
+    }
+
+    /// Checks the options a user gives, as given, without the defaults that follow from the
+    /// diameter (which may come from a file): a front end checks its flags with this before it
+    /// reads anything, and [`StatsOptions::validate`] once the diameter is known.
+    pub fn validate_given(&self) -> Result<()> {
         if let Some(m) = self.max_lag {
             crate::error::check_count("max_lag", m as u64, 1, MAX_FRAME_SPAN as u64)?;
         }
-        let (cutoff, bin) = self.pair_range();
-        crate::error::check_range("pair_cutoff", cutoff, 1e-9, 1e3)?;
-        crate::error::check_range("pair_bin", bin, cutoff / MAX_PAIR_BINS, cutoff)?;
-        crate::error::check_count("speed_bins", self.speed_bins as u64, 1, 10_000)?;
-        Ok(())
+        if let Some(cutoff) = self.pair_cutoff {
+            crate::error::check_range(
+                "pair_cutoff",
+                cutoff,
+                PAIR_CUTOFF_RANGE[0],
+                PAIR_CUTOFF_RANGE[1],
+            )?;
+            if let Some(bin) = self.pair_bin {
+                check_pair_range(cutoff, bin)?;
+            }
+        }
+        crate::error::check_count("speed_bins", self.speed_bins as u64, 1, 10_000)
     }
 
     /// Defaults for spheres of `diameter` [m] in `arena`.
