@@ -111,37 +111,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         )?;
     }
     let camera = a.camera.camera(&sc.plate)?;
-    let from_scene = |p: &Option<String>| {
-        if a.no_scene_outputs {
-            None
-        } else {
-            p.as_ref().map(PathBuf::from)
-        }
-    };
-    let rrd = match a.rrd.clone().or_else(|| from_scene(&sc.output.rrd)) {
-        // A build without the recording: refuse the flag, skip the scene's output with a word.
-        Some(p) if !recording::AVAILABLE => {
-            if a.rrd.is_some() {
-                return Err(Error::invalid("--rrd", p.display(), recording::ABSENT));
-            }
-            super::say::err!(
-                "warning: output.rrd ({}) not written: {}",
-                p.display(),
-                recording::ABSENT
-            );
-            None
-        }
-        rrd => rrd,
-    };
-    let tracks_path = a.tracks.clone().or_else(|| from_scene(&sc.output.tracks));
-    let impacts_path = a.impacts.clone().or_else(|| from_scene(&sc.output.impacts));
-    let plot_path = a.plot.clone().or_else(|| from_scene(&sc.output.plot));
-    let deaths_path = a.deaths.clone().or_else(|| from_scene(&sc.output.deaths));
-    let survival_path = a
-        .survival_plot
-        .clone()
-        .or_else(|| from_scene(&sc.output.survival_plot));
-    let threads = a.threads.unwrap_or(0);
+    let paths = RunPaths::resolve(&a, &sc)?;
     let duration = a.duration.unwrap_or(sc.duration);
     let cache_dir = a.cache_dir.dir()?;
     super::confirm(
@@ -156,28 +126,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     )?;
     let mut out =
         Outputs::with_inputs(std::iter::once(a.scene.as_path()).chain(a.video_tracks.as_deref()));
-    for (flag, key, p) in [
-        ("--rrd", "output.rrd", &rrd),
-        ("--tracks", "output.tracks", &tracks_path),
-        ("--impacts", "output.impacts", &impacts_path),
-        ("--plot", "output.plot", &plot_path),
-        ("--deaths", "output.deaths", &deaths_path),
-        ("--survival-plot", "output.survival_plot", &survival_path),
-    ] {
-        if let Some(p) = p {
-            let given = [
-                &a.rrd,
-                &a.tracks,
-                &a.impacts,
-                &a.plot,
-                &a.deaths,
-                &a.survival_plot,
-            ]
-            .iter()
-            .any(|g| g.as_deref() == Some(p.as_path()));
-            out.check(if given { flag } else { key }, p)?;
-        }
-    }
+    paths.check(&a, &mut out)?;
     let n = sc.sphere_count();
     let video = match &a.video_tracks {
         Some(p) => Some(
@@ -193,7 +142,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         ),
         None => None,
     };
-    let mut recorder = match &rrd {
+    let mut recorder = match &paths.rrd {
         Some(path) => {
             let radii = vec![sc.sphere.radius(); n];
             let mut rec = Recorder::staged(&mut out, path, &sc.plate, &radii, TRAIL_SECONDS)?;
@@ -204,79 +153,22 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         }
         None => None,
     };
-    // trackpy's table is written as the run goes, at the camera's frames.
-    let mut trackpy = match (&tracks_path, a.tracks_format) {
-        (Some(path), TracksFormat::Trackpy) => Some(FrameSampler::new(
-            camera,
-            1,
-            0.0,
-            TrackpyWriter::create(&out.reserve(path), camera, 1)?,
-        )),
-        _ => None,
-    };
+    let mut sinks = Sinks::open(&paths, a.tracks_format, camera, n, &mut out)?;
     let opts = RunOptions {
         fidelity: a.fidelity,
         duration: a.duration,
         interrupt: Some(super::progress::interrupt_flag()),
-        threads,
+        threads: a.threads.unwrap_or(0),
         cache_dir: Some(cache_dir),
     };
-    // Tables are written as the run goes; the figure keeps only the last trail.
-    let mut track_table = match (&tracks_path, a.tracks_format) {
-        (Some(path), TracksFormat::Native) => {
-            Some(CsvStream::<TrackRow>::create(&out.reserve(path))?)
-        }
-        _ => None,
-    };
-    let mut impact_table = match &impacts_path {
-        Some(path) => Some(CsvStream::<ImpactRow>::create(&out.reserve(path))?),
-        None => None,
-    };
-    let mut trails = plot_path.as_ref().map(|_| Trails::new(n, TRAIL_SECONDS));
-    let mut death_table = match &deaths_path {
-        Some(path) => Some(CsvStream::<DeathRow>::create(&out.reserve(path))?),
-        None => None,
-    };
-    // At most one per sphere.
-    let mut stops = survival_path.as_ref().map(|_| StopTimes(Vec::new()));
     let summary = {
-        let mut observers: Vec<&mut dyn Observer> = Vec::new();
+        let mut observers = sinks.observers();
         if let Some(rec) = recorder.as_mut() {
-            observers.push(rec);
-        }
-        if let Some(tp) = trackpy.as_mut() {
-            observers.push(tp);
-        }
-        if let Some(t) = track_table.as_mut() {
-            observers.push(t);
-        }
-        if let Some(t) = impact_table.as_mut() {
-            observers.push(t);
-        }
-        if let Some(t) = trails.as_mut() {
-            observers.push(t);
-        }
-        if let Some(t) = death_table.as_mut() {
-            observers.push(t);
-        }
-        if let Some(t) = stops.as_mut() {
-            observers.push(t);
+            observers.insert(0, rec);
         }
         sim::run(&sc, &opts, &mut observers)
     };
-    if let Some(tp) = trackpy.as_mut() {
-        tp.sink.finish()?;
-    }
-    for table in [
-        track_table.as_mut().map(|t| t.finish()),
-        impact_table.as_mut().map(|t| t.finish()),
-        death_table.as_mut().map(|t| t.finish()),
-    ]
-    .into_iter()
-    .flatten()
-    {
-        table?;
-    }
+    sinks.finish()?;
     if let (Some(rec), Ok(s)) = (recorder.as_mut(), &summary)
         && s.interrupted
     {
@@ -291,23 +183,215 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     if let Some(c) = closed {
         c?;
     }
-    if let (Some(path), Some(trails)) = (&plot_path, &trails) {
-        let title = format!(
-            "tracks of the last {TRAIL_SECONDS} s (t = {:.2} s)",
-            s.duration
-        );
-        let per = trails.ending_at(s.duration);
-        out.write(path, |tmp| plot::tracks(tmp, &per, &sc.plate, &title))?;
-    }
-    if let (Some(path), Some(stops)) = (&survival_path, &stops) {
-        out.write(path, |tmp| {
-            plot::world::survival(tmp, n, &stops.0, s.duration)
-        })?;
-    }
+    sinks.figures(&paths, &sc, &s, &mut out)?;
     out.commit()?;
+    print_summary(a.json.json, &sc, &s)
+}
+
+/// The run's outputs: each the flag's path, else the scene's (unless `--no-scene-outputs`).
+struct RunPaths {
+    rrd: Option<PathBuf>,
+    tracks: Option<PathBuf>,
+    impacts: Option<PathBuf>,
+    plot: Option<PathBuf>,
+    deaths: Option<PathBuf>,
+    survival: Option<PathBuf>,
+}
+
+impl RunPaths {
+    fn resolve(a: &RunArgs, sc: &scene::Scene) -> Result<RunPaths> {
+        let from_scene = |p: &Option<String>| {
+            if a.no_scene_outputs {
+                None
+            } else {
+                p.as_ref().map(PathBuf::from)
+            }
+        };
+        let rrd = match a.rrd.clone().or_else(|| from_scene(&sc.output.rrd)) {
+            // A build without the recording: refuse the flag, skip the scene's output with a word.
+            Some(p) if !recording::AVAILABLE => {
+                if a.rrd.is_some() {
+                    return Err(Error::invalid("--rrd", p.display(), recording::ABSENT));
+                }
+                super::say::err!(
+                    "warning: output.rrd ({}) not written: {}",
+                    p.display(),
+                    recording::ABSENT
+                );
+                None
+            }
+            rrd => rrd,
+        };
+        Ok(RunPaths {
+            rrd,
+            tracks: a.tracks.clone().or_else(|| from_scene(&sc.output.tracks)),
+            impacts: a.impacts.clone().or_else(|| from_scene(&sc.output.impacts)),
+            plot: a.plot.clone().or_else(|| from_scene(&sc.output.plot)),
+            deaths: a.deaths.clone().or_else(|| from_scene(&sc.output.deaths)),
+            survival: a
+                .survival_plot
+                .clone()
+                .or_else(|| from_scene(&sc.output.survival_plot)),
+        })
+    }
+
+    /// Checks every output before the run, named by its flag if given there, else its key.
+    fn check(&self, a: &RunArgs, out: &mut Outputs) -> Result<()> {
+        for (flag, key, p) in [
+            ("--rrd", "output.rrd", &self.rrd),
+            ("--tracks", "output.tracks", &self.tracks),
+            ("--impacts", "output.impacts", &self.impacts),
+            ("--plot", "output.plot", &self.plot),
+            ("--deaths", "output.deaths", &self.deaths),
+            ("--survival-plot", "output.survival_plot", &self.survival),
+        ] {
+            if let Some(p) = p {
+                let given = [
+                    &a.rrd,
+                    &a.tracks,
+                    &a.impacts,
+                    &a.plot,
+                    &a.deaths,
+                    &a.survival_plot,
+                ]
+                .iter()
+                .any(|g| g.as_deref() == Some(p.as_path()));
+                out.check(if given { flag } else { key }, p)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What watches the run besides the recording: the tables written as it goes, and what the
+/// figures keep.
+struct Sinks {
+    trackpy: Option<FrameSampler<TrackpyWriter>>,
+    tracks: Option<CsvStream<TrackRow>>,
+    impacts: Option<CsvStream<ImpactRow>>,
+    trails: Option<Trails>,
+    deaths: Option<CsvStream<DeathRow>>,
+    /// At most one per sphere.
+    stops: Option<StopTimes>,
+}
+
+impl Sinks {
+    fn open(
+        paths: &RunPaths,
+        format: TracksFormat,
+        camera: leidenfrost::output::camera::Camera,
+        n: usize,
+        out: &mut Outputs,
+    ) -> Result<Sinks> {
+        // trackpy's table is written as the run goes, at the camera's frames.
+        let trackpy = match (&paths.tracks, format) {
+            (Some(path), TracksFormat::Trackpy) => Some(FrameSampler::new(
+                camera,
+                1,
+                0.0,
+                TrackpyWriter::create(&out.reserve(path), camera, 1)?,
+            )),
+            _ => None,
+        };
+        // Tables are written as the run goes; the figure keeps only the last trail.
+        let tracks = match (&paths.tracks, format) {
+            (Some(path), TracksFormat::Native) => {
+                Some(CsvStream::<TrackRow>::create(&out.reserve(path))?)
+            }
+            _ => None,
+        };
+        let impacts = match &paths.impacts {
+            Some(path) => Some(CsvStream::<ImpactRow>::create(&out.reserve(path))?),
+            None => None,
+        };
+        let trails = paths.plot.as_ref().map(|_| Trails::new(n, TRAIL_SECONDS));
+        let deaths = match &paths.deaths {
+            Some(path) => Some(CsvStream::<DeathRow>::create(&out.reserve(path))?),
+            None => None,
+        };
+        let stops = paths.survival.as_ref().map(|_| StopTimes(Vec::new()));
+        Ok(Sinks {
+            trackpy,
+            tracks,
+            impacts,
+            trails,
+            deaths,
+            stops,
+        })
+    }
+
+    fn observers(&mut self) -> Vec<&mut dyn Observer> {
+        let mut observers: Vec<&mut dyn Observer> = Vec::new();
+        if let Some(tp) = self.trackpy.as_mut() {
+            observers.push(tp);
+        }
+        if let Some(t) = self.tracks.as_mut() {
+            observers.push(t);
+        }
+        if let Some(t) = self.impacts.as_mut() {
+            observers.push(t);
+        }
+        if let Some(t) = self.trails.as_mut() {
+            observers.push(t);
+        }
+        if let Some(t) = self.deaths.as_mut() {
+            observers.push(t);
+        }
+        if let Some(t) = self.stops.as_mut() {
+            observers.push(t);
+        }
+        observers
+    }
+
+    /// Ends the tables, every one of them even if one fails.
+    fn finish(&mut self) -> Result<()> {
+        if let Some(tp) = self.trackpy.as_mut() {
+            tp.sink.finish()?;
+        }
+        for table in [
+            self.tracks.as_mut().map(|t| t.finish()),
+            self.impacts.as_mut().map(|t| t.finish()),
+            self.deaths.as_mut().map(|t| t.finish()),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            table?;
+        }
+        Ok(())
+    }
+
+    /// The tracks (Fig. 1a) and survival (Fig. 1b) figures.
+    fn figures(
+        &self,
+        paths: &RunPaths,
+        sc: &scene::Scene,
+        s: &sim::RunSummary,
+        out: &mut Outputs,
+    ) -> Result<()> {
+        if let (Some(path), Some(trails)) = (&paths.plot, &self.trails) {
+            let title = format!(
+                "tracks of the last {TRAIL_SECONDS} s (t = {:.2} s)",
+                s.duration
+            );
+            let per = trails.ending_at(s.duration);
+            out.write(path, |tmp| plot::tracks(tmp, &per, &sc.plate, &title))?;
+        }
+        if let (Some(path), Some(stops)) = (&paths.survival, &self.stops) {
+            let n = sc.sphere_count();
+            out.write(path, |tmp| {
+                plot::world::survival(tmp, n, &stops.0, s.duration)
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// The run's summary: one JSON object with `--json`, else two lines of text.
+fn print_summary(json: bool, sc: &scene::Scene, s: &sim::RunSummary) -> Result<()> {
     print(
-        a.json.json,
-        serde_json::to_value(&s).expect("summary serialises"),
+        json,
+        serde_json::to_value(s).expect("summary serialises"),
         || {
             format!(
                 "{} spheres, {:.3} s simulated{} in {:.2} s wall ({:.2}x real time), fidelity {:?} \
@@ -333,8 +417,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
                 }
             )
         },
-    )?;
-    Ok(())
+    )
 }
 
 #[derive(Args)]
