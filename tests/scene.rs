@@ -649,3 +649,41 @@ fn every_duration_the_scene_check_accepts_runs() {
         assert!(m.contains("[1e-6, 1e5]"), "{m}");
     }
 }
+
+/// The chain's parameters have one declaration ([`ChainLaw`]): the scene's `[model]` defaults
+/// and the library's are the same, and a scene's keys reach the chain unchanged.
+#[test]
+fn the_scene_model_and_the_chain_share_one_declaration_of_the_chain() {
+    use leidenfrost::chain::{ChainLaw, PAPER_MASSES};
+    use leidenfrost::material::ContactArea;
+    assert_eq!(Model::default().law(), ChainLaw::default());
+    assert_eq!(ChainParams::default().law(), ChainLaw::default());
+    assert_eq!(ChainLaw::default().n, PAPER_MASSES);
+    let s = parse_scene(
+        "[[spheres]]\nposition = [0, 0, 0.01]\n[model]\nn = 51\nkappa = 0.7\nalpha = 2e8\n\
+         tau = 4e-5\ntrap_height = 6e-5\nks_factor = 2e5\nbeta_s = 400\n\
+         contact_area = \"printed\"\n",
+        "law.toml",
+    )
+    .unwrap();
+    let law = ChainLaw {
+        n: 51,
+        kappa: 0.7,
+        alpha: 2e8,
+        tau: 4e-5,
+        trap_height: 6e-5,
+        ks_factor: 2e5,
+        beta_s: 400.0,
+        contact_area: ContactArea::Printed,
+    };
+    assert_eq!(s.model.law(), law);
+    let p = s.model.chain_params(&s.sphere, s.gravity);
+    assert_eq!((p.law(), p.sphere, p.gravity), (law, s.sphere, s.gravity));
+    // One table of ranges: the library's refusal is the scene's, at the key's line.
+    assert!(ChainLaw { n: 2, ..law }.validate().is_err());
+    assert_refused(
+        "[[spheres]]\nposition = [0, 0, 0.01]\n[model]\nn = 2\n",
+        4,
+        "model.n",
+    );
+}

@@ -14,9 +14,9 @@ mod tracks;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, CommandFactory, Parser, Subcommand};
-use leidenfrost::chain::{ChainParams, DEFAULT_ACCURACY, Numerics, StepPolicy, Stepper};
+use leidenfrost::chain::{ChainLaw, ChainParams, DEFAULT_ACCURACY, Numerics, StepPolicy, Stepper};
 use leidenfrost::error::{Error, Result};
-use leidenfrost::material::{ContactArea, Sphere};
+use leidenfrost::material::Sphere;
 
 /// Simulator of the elastic Leidenfrost effect: hydrogel spheres bouncing on a hot plate
 /// (Waitukaitis et al., Nature Physics 13, 1095 (2017)). SI units everywhere. Exit codes: 0
@@ -186,36 +186,12 @@ where
 }
 
 /// The chain model's parameters (defaults: the paper's). Each flag is the parameter's name in
-/// the library and in scene files.
+/// the library and in scene files: the chain's own ([`ChainLaw`], declared once in the model),
+/// then gravity and the sphere.
 #[derive(Args, Clone)]
 pub struct ModelArgs {
-    /// Number of masses N in the chain [-].
-    #[arg(long, default_value_t = ChainParams::default().n)]
-    pub n: usize,
-    /// Neo-Hookean spring constant kappa [N].
-    #[arg(long, default_value_t = ChainParams::default().kappa)]
-    pub kappa: f64,
-    /// Pressure build-up rate alpha [Pa/s].
-    #[arg(long, default_value_t = ChainParams::default().alpha)]
-    pub alpha: f64,
-    /// Pressure escape time tau [s].
-    #[arg(long, default_value_t = ChainParams::default().tau)]
-    pub tau: f64,
-    /// Trap height l* [m].
-    #[arg(long, default_value_t = ChainParams::default().trap_height)]
-    pub trap_height: f64,
-    /// Surface stiffness k_s as a multiple of kappa/delta [-].
-    #[arg(long, default_value_t = ChainParams::default().ks_factor)]
-    pub ks_factor: f64,
-    /// Surface damping beta_s [N s/m].
-    #[arg(long, default_value_t = ChainParams::default().beta_s)]
-    pub beta_s: f64,
-    /// Contact-area law of the vapour's push: `plane_cut`, pi ((d/2)^2 - Y_cm^2), the
-    /// Supplementary Text's words; or `printed`, pi [(d/2)^2 - (d/2 - Y_cm)^2], its formula as
-    /// printed.
-    #[arg(long, default_value = ChainParams::default().contact_area.name(),
-          value_parser = names::<ContactArea>(&ContactArea::NAMES))]
-    pub contact_area: ContactArea,
+    #[command(flatten)]
+    pub chain: ChainLaw,
     /// Gravitational acceleration g [m/s^2].
     #[arg(long, default_value_t = ChainParams::default().gravity)]
     pub gravity: f64,
@@ -234,23 +210,13 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The chain's parameters, validated.
     pub fn params(&self) -> Result<ChainParams> {
-        let p = ChainParams {
-            sphere: Sphere {
-                diameter: self.diameter,
-                mass: self.mass,
-                youngs_modulus: self.youngs_modulus,
-                ..Sphere::default()
-            },
-            n: self.n,
-            kappa: self.kappa,
-            alpha: self.alpha,
-            tau: self.tau,
-            trap_height: self.trap_height,
-            ks_factor: self.ks_factor,
-            beta_s: self.beta_s,
-            gravity: self.gravity,
-            contact_area: self.contact_area,
+        let sphere = Sphere {
+            diameter: self.diameter,
+            mass: self.mass,
+            youngs_modulus: self.youngs_modulus,
+            ..Sphere::default()
         };
+        let p = self.chain.params(&sphere, self.gravity);
         p.validate_for_impact()?;
         Ok(p)
     }

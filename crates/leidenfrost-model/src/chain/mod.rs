@@ -62,35 +62,127 @@ pub struct ChainParams {
 
 impl Default for ChainParams {
     fn default() -> Self {
-        ChainParams {
-            sphere: Sphere::default(),
+        ChainLaw::default().params(&Sphere::default(), STANDARD_GRAVITY)
+    }
+}
+
+/// The chain's own parameters, declared once with their defaults (the paper's) and ranges: the
+/// scene's `[model]` keys and, with the `clap` feature, the command line's flags (`--kappa`)
+/// are these fields. The sphere and gravity, which the scene and the command line give
+/// elsewhere, complete them into [`ChainParams`] ([`ChainLaw::params`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(deny_unknown_fields, default)]
+pub struct ChainLaw {
+    /// Number of masses N in the chain [-].
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = ChainLaw::default().n))]
+    pub n: usize,
+    /// Neo-Hookean spring constant kappa [N].
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = ChainLaw::default().kappa))]
+    pub kappa: f64,
+    /// Pressure build-up rate alpha [Pa/s].
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = ChainLaw::default().alpha))]
+    pub alpha: f64,
+    /// Pressure escape time tau [s].
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = ChainLaw::default().tau))]
+    pub tau: f64,
+    /// Trap height l* [m].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = ChainLaw::default().trap_height)
+    )]
+    pub trap_height: f64,
+    /// Surface stiffness k_s as a multiple of kappa/delta [-].
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = ChainLaw::default().ks_factor))]
+    pub ks_factor: f64,
+    /// Surface damping beta_s [N s/m].
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = ChainLaw::default().beta_s))]
+    pub beta_s: f64,
+    /// Contact-area law of the vapour's push: `plane_cut`, pi ((d/2)^2 - Y_cm^2), the
+    /// Supplementary Text's words; or `printed`, pi [(d/2)^2 - (d/2 - Y_cm)^2], its formula as
+    /// printed.
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            default_value = ChainLaw::default().contact_area.name(),
+            value_parser = clap::builder::TypedValueParser::try_map(
+                clap::builder::PossibleValuesParser::new(ContactArea::NAMES),
+                |s| s.parse::<ContactArea>(),
+            )
+        )
+    )]
+    pub contact_area: ContactArea,
+}
+
+impl Default for ChainLaw {
+    /// The paper's (Fig. 4 caption, Supplementary Text, with the erratum m = M/N).
+    fn default() -> Self {
+        ChainLaw {
             n: PAPER_MASSES,
             kappa: 0.6,
-            ks_factor: 1e5,
-            beta_s: 500.0,
-            trap_height: 50e-6,
             alpha: 1.5e8,
             tau: 5e-5,
-            gravity: STANDARD_GRAVITY,
+            trap_height: 50e-6,
+            ks_factor: 1e5,
+            beta_s: 500.0,
             contact_area: ContactArea::PlaneCut,
         }
     }
 }
 
-impl ChainParams {
-    /// Refuses parameters outside their physical or numerical range, naming the field. Gravity
-    /// may be 0 here (a chain in free flight); an impact needs it positive
-    /// ([`ChainParams::validate_for_impact`]).
+impl ChainLaw {
+    /// The chain of `sphere` under `gravity` [m/s^2].
+    pub fn params(&self, sphere: &Sphere, gravity: f64) -> ChainParams {
+        ChainParams {
+            sphere: *sphere,
+            n: self.n,
+            kappa: self.kappa,
+            ks_factor: self.ks_factor,
+            beta_s: self.beta_s,
+            trap_height: self.trap_height,
+            alpha: self.alpha,
+            tau: self.tau,
+            gravity,
+            contact_area: self.contact_area,
+        }
+    }
+
+    /// Refuses parameters outside their range, each named by its key: the one table of the
+    /// chain's ranges, used by [`ChainParams::validate`] and so by every front end.
     pub fn validate(&self) -> Result<()> {
-        self.sphere.validate()?;
         check_count("n", self.n as u64, MASSES_RANGE[0], MASSES_RANGE[1])?;
         check_range("kappa", self.kappa, 1e-9, 1e9)?;
         check_range("ks_factor", self.ks_factor, 1.0, 1e10)?;
         check_range("beta_s", self.beta_s, 0.0, 1e7)?;
         check_range("trap_height", self.trap_height, 1e-9, 1e-2)?;
         check_range("alpha", self.alpha, 0.0, 1e13)?;
-        check_range("tau", self.tau, 1e-12, 1e3)?;
-        check_range("gravity", self.gravity, 0.0, 1e3)?;
+        check_range("tau", self.tau, 1e-12, 1e3)
+    }
+}
+
+impl ChainParams {
+    /// The chain's own parameters, without the sphere and gravity.
+    pub fn law(&self) -> ChainLaw {
+        ChainLaw {
+            n: self.n,
+            kappa: self.kappa,
+            alpha: self.alpha,
+            tau: self.tau,
+            trap_height: self.trap_height,
+            ks_factor: self.ks_factor,
+            beta_s: self.beta_s,
+            contact_area: self.contact_area,
+        }
+    }
+
+    /// Refuses parameters outside their physical or numerical range, naming the field. Gravity
+    /// may be 0 here (a chain in free flight); an impact needs it positive
+    /// ([`ChainParams::validate_for_impact`]).
+    pub fn validate(&self) -> Result<()> {
+        self.sphere.validate()?;
+        self.law().validate()?;
+        check_range("gravity", self.gravity, 0.0, GRAVITY_RANGE[1])?;
         Ok(())
     }
 

@@ -1,7 +1,7 @@
 //! What a scene holds: its tables and keys, with their defaults and units.
 
 use crate::plate::Plate;
-use leidenfrost_model::chain::{ChainParams, Numerics, StepPolicy, Stepper};
+use leidenfrost_model::chain::{ChainLaw, ChainParams, Numerics, StepPolicy, Stepper};
 use leidenfrost_model::material::{ContactArea, STANDARD_GRAVITY, Sphere};
 use serde::{Deserialize, Serialize};
 
@@ -175,26 +175,29 @@ impl Default for Spawn {
 }
 
 /// The chain model's parameters for the live (`chain`) and tabulated (`map`) impacts, and the
-/// settings of the other levels (`[model]`). Defaults are the paper's; the keys are the chain
-/// parameters' names ([`ChainParams`]), which the command line's flags also use.
+/// settings of the other levels (`[model]`). The chain's keys are [`ChainLaw`]'s fields, with
+/// its defaults (the paper's) and ranges, which the command line's flags also are. They are
+/// written out here rather than `#[serde(flatten)]`ed: serde does not support `flatten` with
+/// `deny_unknown_fields` (a misspelt key must be refused) and deserialises a flattened table
+/// from a buffer, without the spans that name a wrong value's line.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Model {
-    /// Number of masses N [-], in [3, 100000]; default 201.
+    /// Number of masses N [-] ([`ChainLaw::n`]).
     pub n: usize,
-    /// Neo-Hookean spring constant kappa [N]; default 0.6.
+    /// Neo-Hookean spring constant kappa [N].
     pub kappa: f64,
-    /// Vapour pressure build-up rate alpha [Pa/s]; default 1.5e8.
+    /// Vapour pressure build-up rate alpha [Pa/s].
     pub alpha: f64,
-    /// Vapour escape time tau [s]; default 5e-5.
+    /// Vapour escape time tau [s].
     pub tau: f64,
-    /// Trap height l* [m]; default 50e-6.
+    /// Trap height l* [m].
     pub trap_height: f64,
-    /// Surface penalty stiffness as a multiple of kappa/delta [-]; default 1e5.
+    /// Surface penalty stiffness as a multiple of kappa/delta [-].
     pub ks_factor: f64,
-    /// Surface penalty damping beta_s [N s/m]; default 500.
+    /// Surface penalty damping beta_s [N s/m].
     pub beta_s: f64,
-    /// Law of the area the vapour pushes on; default `"plane_cut"`.
+    /// Law of the area the vapour pushes on.
     pub contact_area: ContactArea,
     /// Stepper of the chain; default implicit.
     pub stepper: Stepper,
@@ -216,7 +219,7 @@ pub struct Model {
 
 impl Default for Model {
     fn default() -> Self {
-        let p = ChainParams::default();
+        let p = ChainLaw::default();
         let num = Numerics::default();
         Model {
             n: p.n,
@@ -241,16 +244,19 @@ impl Default for Model {
 impl Model {
     /// The chain model's parameters for `sphere` under gravity `gravity` [m/s^2].
     pub fn chain_params(&self, sphere: &Sphere, gravity: f64) -> ChainParams {
-        ChainParams {
-            sphere: *sphere,
+        self.law().params(sphere, gravity)
+    }
+
+    /// The chain's own parameters: the `[model]` keys of [`ChainLaw`].
+    pub fn law(&self) -> ChainLaw {
+        ChainLaw {
             n: self.n,
             kappa: self.kappa,
-            ks_factor: self.ks_factor,
-            beta_s: self.beta_s,
-            trap_height: self.trap_height,
             alpha: self.alpha,
             tau: self.tau,
-            gravity,
+            trap_height: self.trap_height,
+            ks_factor: self.ks_factor,
+            beta_s: self.beta_s,
             contact_area: self.contact_area,
         }
     }
