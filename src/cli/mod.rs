@@ -14,7 +14,7 @@ mod tracks;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, CommandFactory, Parser, Subcommand};
-use leidenfrost::chain::{ChainLaw, ChainParams, DEFAULT_ACCURACY, Numerics, StepPolicy, Stepper};
+use leidenfrost::chain::{ChainLaw, ChainParams, Numerics};
 use leidenfrost::error::{Error, Result};
 use leidenfrost::material::Sphere;
 
@@ -222,50 +222,25 @@ impl ModelArgs {
     }
 }
 
-/// How the equations are stepped.
+/// How the equations are stepped ([`Numerics`], declared once in the model).
 #[derive(Args, Clone)]
 pub struct NumericsArgs {
-    /// Time stepper: `implicit` (surface penalty solved implicitly, step set by the chain;
-    /// springs' forces corrected for the step's phase error) or `explicit` (the paper's scheme;
-    /// step bounded by the stiff surface, ~7e-8 s).
-    #[arg(long, default_value = Stepper::default().name(),
-          value_parser = names::<Stepper>(&Stepper::NAMES))]
-    pub stepper: Stepper,
-    /// How the steps are chosen: `fixed` (one step from --accuracy, larger in free flight after
-    /// the last lift-off) or `adaptive` (error-controlled steps, large ones in flight) (not used
-    /// with --dt).
-    #[arg(long, default_value = StepPolicy::default().name(),
-          value_parser = names::<StepPolicy>(&StepPolicy::NAMES))]
-    pub policy: StepPolicy,
-    /// Fixed time step [s], in [1e-12, 1e-3]. Left out: the step policy, the stepper's
-    /// stability limit and --accuracy choose the steps. A step beyond the stability limit is
-    /// refused (exit 2).
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Accuracy target: the relative error of the rebound height the steps aim at [-], in
-    /// [1e-6, 0.1] (not used with --dt).
-    #[arg(long, default_value_t = DEFAULT_ACCURACY)]
-    pub accuracy: f64,
+    #[command(flatten)]
+    pub numerics: Numerics,
 }
 
 impl NumericsArgs {
-    /// The numerics, validated, with errors naming the flags.
+    /// The numerics, validated.
     pub fn numerics(&self, m: &ArgMatches) -> Result<Numerics> {
-        if self.dt.is_some() {
+        if self.numerics.dt.is_some() {
             refuse_given(
                 m,
                 &["accuracy", "policy"],
                 "it chooses the steps, and --dt fixes the step",
             )?;
         }
-        let num = Numerics {
-            stepper: self.stepper,
-            policy: self.policy,
-            dt: self.dt,
-            accuracy: self.accuracy,
-        };
-        num.validate()?;
-        Ok(num)
+        self.numerics.validate()?;
+        Ok(self.numerics)
     }
 }
 

@@ -121,17 +121,50 @@ pub const FIXED_REFERENCE_ACCURACY: f64 = 2.02e-3;
 /// would be chosen for.
 pub const FIXED_ACCURACY_EXPONENTS: [f64; 2] = [0.34, 0.29];
 
-/// How the chain is stepped.
+/// How the chain is stepped, declared once with its defaults and ranges: the scene's `[model]`
+/// keys of the same names and, with the `clap` feature, the command line's flags (whose help
+/// the field comments are).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct Numerics {
-    /// Time-stepping scheme.
+    /// Time stepper: `implicit` (surface penalty solved implicitly, step set by the chain;
+    /// springs' forces corrected for the step's phase error) or `explicit` (the paper's scheme;
+    /// step bounded by the stiff surface, ~7e-8 s).
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            default_value = Stepper::default().name(),
+            value_parser = clap::builder::TypedValueParser::try_map(
+                clap::builder::PossibleValuesParser::new(Stepper::NAMES),
+                |s| s.parse::<Stepper>(),
+            )
+        )
+    )]
     pub stepper: Stepper,
-    /// How the step size is chosen when `dt` is left out.
+    /// How the steps are chosen: `fixed` (one step from --accuracy, larger in free flight after
+    /// the last lift-off) or `adaptive` (error-controlled steps, large ones in flight) (not used
+    /// with --dt).
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            default_value = StepPolicy::default().name(),
+            value_parser = clap::builder::TypedValueParser::try_map(
+                clap::builder::PossibleValuesParser::new(StepPolicy::NAMES),
+                |s| s.parse::<StepPolicy>(),
+            )
+        )
+    )]
     pub policy: StepPolicy,
-    /// Fixed time step [s]: given, it is the step (whatever `policy`); `None` lets `policy`
-    /// choose the steps from the stability limit and `accuracy`.
+    /// Fixed time step [s], in [1e-12, 1e-3]. Left out: the step policy, the stepper's
+    /// stability limit and --accuracy choose the steps. A step beyond the stability limit is
+    /// refused (exit 2).
+    #[cfg_attr(feature = "clap", arg(long))]
     pub dt: Option<f64>,
-    /// Accuracy target: the relative error of the rebound height the numerics aim at [-].
+    /// Accuracy target: the relative error of the rebound height the steps aim at [-], in
+    /// [1e-6, 0.1] (not used with --dt).
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = DEFAULT_ACCURACY))]
     pub accuracy: f64,
 }
 
