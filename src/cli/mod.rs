@@ -7,15 +7,16 @@ mod parts;
 pub mod progress;
 mod run;
 pub mod say;
+mod shared;
 mod single;
 mod tracks;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, CommandFactory, Parser, Subcommand};
-use leidenfrost::chain::{ChainParams, DEFAULT_ACCURACY, Numerics, StepPolicy, Stepper};
+use leidenfrost::chain::{ChainLaw, ChainParams, Numerics};
 use leidenfrost::error::{Error, Result};
-use leidenfrost::material::{ContactArea, Sphere};
+use leidenfrost::material::Sphere;
 
 /// Simulator of the elastic Leidenfrost effect: hydrogel spheres bouncing on a hot plate
 /// (Waitukaitis et al., Nature Physics 13, 1095 (2017)). SI units everywhere. Exit codes: 0
@@ -185,36 +186,12 @@ where
 }
 
 /// The chain model's parameters (defaults: the paper's). Each flag is the parameter's name in
-/// the library and in scene files.
+/// the library and in scene files: the chain's own ([`ChainLaw`], declared once in the model),
+/// then gravity and the sphere.
 #[derive(Args, Clone)]
 pub struct ModelArgs {
-    /// Number of masses N in the chain [-].
-    #[arg(long, default_value_t = ChainParams::default().n)]
-    pub n: usize,
-    /// Neo-Hookean spring constant kappa [N].
-    #[arg(long, default_value_t = ChainParams::default().kappa)]
-    pub kappa: f64,
-    /// Pressure build-up rate alpha [Pa/s].
-    #[arg(long, default_value_t = ChainParams::default().alpha)]
-    pub alpha: f64,
-    /// Pressure escape time tau [s].
-    #[arg(long, default_value_t = ChainParams::default().tau)]
-    pub tau: f64,
-    /// Trap height l* [m].
-    #[arg(long, default_value_t = ChainParams::default().trap_height)]
-    pub trap_height: f64,
-    /// Surface stiffness k_s as a multiple of kappa/delta [-].
-    #[arg(long, default_value_t = ChainParams::default().ks_factor)]
-    pub ks_factor: f64,
-    /// Surface damping beta_s [N s/m].
-    #[arg(long, default_value_t = ChainParams::default().beta_s)]
-    pub beta_s: f64,
-    /// Contact-area law of the vapour's push: `plane_cut`, pi ((d/2)^2 - Y_cm^2), the
-    /// Supplementary Text's words; or `printed`, pi [(d/2)^2 - (d/2 - Y_cm)^2], its formula as
-    /// printed.
-    #[arg(long, default_value = ChainParams::default().contact_area.name(),
-          value_parser = names::<ContactArea>(&ContactArea::NAMES))]
-    pub contact_area: ContactArea,
+    #[command(flatten)]
+    pub chain: ChainLaw,
     /// Gravitational acceleration g [m/s^2].
     #[arg(long, default_value_t = ChainParams::default().gravity)]
     pub gravity: f64,
@@ -233,72 +210,37 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The chain's parameters, validated.
     pub fn params(&self) -> Result<ChainParams> {
-        let p = ChainParams {
-            sphere: Sphere {
-                diameter: self.diameter,
-                mass: self.mass,
-                youngs_modulus: self.youngs_modulus,
-                ..Sphere::default()
-            },
-            n: self.n,
-            kappa: self.kappa,
-            alpha: self.alpha,
-            tau: self.tau,
-            trap_height: self.trap_height,
-            ks_factor: self.ks_factor,
-            beta_s: self.beta_s,
-            gravity: self.gravity,
-            contact_area: self.contact_area,
+        let sphere = Sphere {
+            diameter: self.diameter,
+            mass: self.mass,
+            youngs_modulus: self.youngs_modulus,
+            ..Sphere::default()
         };
+        let p = self.chain.params(&sphere, self.gravity);
         p.validate_for_impact()?;
         Ok(p)
     }
 }
 
-/// How the equations are stepped.
+/// How the equations are stepped ([`Numerics`], declared once in the model).
 #[derive(Args, Clone)]
 pub struct NumericsArgs {
-    /// Time stepper: `implicit` (surface penalty solved implicitly, step set by the chain;
-    /// springs' forces corrected for the step's phase error) or `explicit` (the paper's scheme;
-    /// step bounded by the stiff surface, ~7e-8 s).
-    #[arg(long, default_value = Stepper::default().name(),
-          value_parser = names::<Stepper>(&Stepper::NAMES))]
-    pub stepper: Stepper,
-    /// How the steps are chosen: `fixed` (one step from --accuracy, larger in free flight after
-    /// the last lift-off) or `adaptive` (error-controlled steps, large ones in flight) (not used
-    /// with --dt).
-    #[arg(long, default_value = StepPolicy::default().name(),
-          value_parser = names::<StepPolicy>(&StepPolicy::NAMES))]
-    pub policy: StepPolicy,
-    /// Fixed time step [s], in [1e-12, 1e-3]. Left out: the step policy, the stepper's
-    /// stability limit and --accuracy choose the steps. A step beyond the stability limit is
-    /// refused (exit 2).
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Accuracy target: the relative error of the rebound height the steps aim at [-], in
-    /// [1e-6, 0.1] (not used with --dt).
-    #[arg(long, default_value_t = DEFAULT_ACCURACY)]
-    pub accuracy: f64,
+    #[command(flatten)]
+    pub numerics: Numerics,
 }
 
 impl NumericsArgs {
-    /// The numerics, validated, with errors naming the flags.
+    /// The numerics, validated.
     pub fn numerics(&self, m: &ArgMatches) -> Result<Numerics> {
-        if self.dt.is_some() {
+        if self.numerics.dt.is_some() {
             refuse_given(
                 m,
                 &["accuracy", "policy"],
                 "it chooses the steps, and --dt fixes the step",
             )?;
         }
-        let num = Numerics {
-            stepper: self.stepper,
-            policy: self.policy,
-            dt: self.dt,
-            accuracy: self.accuracy,
-        };
-        num.validate().map_err(flag_named)?;
-        Ok(num)
+        self.numerics.validate()?;
+        Ok(self.numerics)
     }
 }
 
@@ -322,15 +264,6 @@ pub fn refuse_given(m: &ArgMatches, ids: &[&str], why: &str) -> Result<()> {
             &format!("not given: the command does not use it ({why})"),
         )),
         None => Ok(()),
-    }
-}
-
-/// An unstable step of a command's numerics named as `--dt` (parameter keys are named at the
-/// boundary, [`dispatch`]).
-pub fn flag_named(e: Error) -> Error {
-    match e {
-        e @ Error::UnstableStep { .. } => e.with_step_field("--dt"),
-        other => other,
     }
 }
 

@@ -506,7 +506,7 @@ fn copy_dir(from: &Path, to: &Path) {
 /// merged by `merge` into the tables that build made, byte for byte.
 #[test]
 fn an_ensemble_written_by_an_older_build_is_complete_and_merges_as_it_did() {
-    let d = temp("previous");
+    let d = fresh_dir("previous");
     copy_dir(&Path::new(PREVIOUS).join("ensemble"), &d);
     // Run as the older build was, from the plan's directory (plan.json records the paths given).
     let run = |args: &[&str]| -> serde_json::Value {
@@ -558,10 +558,10 @@ fn an_ensemble_written_by_an_older_build_is_complete_and_merges_as_it_did() {
 /// byte for byte.
 #[test]
 fn sweep_parts_written_by_an_older_build_merge_into_its_unsharded_table() {
-    let d = temp("previous-parts");
+    let d = fresh_dir("previous-parts");
     copy_dir(&Path::new(PREVIOUS).join("parts"), &d);
     let table = d.join("merged.csv");
-    ok(&[
+    ok_stdout(&[
         "sweep",
         "--points",
         "3",

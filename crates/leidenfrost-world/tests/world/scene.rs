@@ -621,3 +621,75 @@ fn files_are_named_in_messages() {
     assert!(m.contains("missing.toml"), "{m}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// One range of the simulated time: what the scene check accepts, the world runs; just outside
+/// it, the scene check refuses with the key and line (not the world without a line).
+#[test]
+fn every_duration_the_scene_check_accepts_runs() {
+    use leidenfrost_world::scene::DURATION_RANGE;
+    use leidenfrost_world::sim::{RunOptions, run_collected};
+    let sphere = "[[spheres]]\nposition = [0, 0, 0.01]\n";
+    let [lo, hi] = DURATION_RANGE;
+    assert_eq!(
+        (lo, hi),
+        (1e-6, 1e5),
+        "the range scenes/README.md documents"
+    );
+    for d in [lo, 1e-3] {
+        let text = format!("duration = {d:e}\nfidelity = \"restitution\"\n{sphere}");
+        let scene =
+            parse_scene(&text, "ok.toml").unwrap_or_else(|e| panic!("duration {d:e} refused: {e}"));
+        let out = run_collected(&scene, &RunOptions::default())
+            .unwrap_or_else(|e| panic!("duration {d:e} accepted by the check but not run: {e}"));
+        // Whole world steps, at least one: within half a step of the duration asked for.
+        let (t, step) = (out.summary.duration, scene.world_step);
+        assert!(
+            (t - d).abs() <= 0.5 * step + 1e-15 || (d < step && t == step),
+            "{d:e}: ran {t:e}"
+        );
+    }
+    // The top of the range is accepted (running it would take hours).
+    assert!(parse_scene(&format!("duration = {hi:e}\n{sphere}"), "ok.toml").is_ok());
+    for d in [5e-7, lo * (1.0 - 1e-12), 0.0, -1.0, hi * (1.0 + 1e-12)] {
+        let m = assert_refused(&format!("duration = {d:e}\n{sphere}"), 1, "duration");
+        assert!(m.contains("[1e-6, 1e5]"), "{m}");
+    }
+}
+
+/// The chain's parameters have one declaration ([`ChainLaw`]): the scene's `[model]` defaults
+/// and the library's are the same, and a scene's keys reach the chain unchanged.
+#[test]
+fn the_scene_model_and_the_chain_share_one_declaration_of_the_chain() {
+    use leidenfrost_model::chain::{ChainLaw, PAPER_MASSES};
+    use leidenfrost_model::material::ContactArea;
+    assert_eq!(Model::default().law(), ChainLaw::default());
+    assert_eq!(ChainParams::default().law(), ChainLaw::default());
+    assert_eq!(ChainLaw::default().n, PAPER_MASSES);
+    let s = parse_scene(
+        "[[spheres]]\nposition = [0, 0, 0.01]\n[model]\nn = 51\nkappa = 0.7\nalpha = 2e8\n\
+         tau = 4e-5\ntrap_height = 6e-5\nks_factor = 2e5\nbeta_s = 400\n\
+         contact_area = \"printed\"\n",
+        "law.toml",
+    )
+    .unwrap();
+    let law = ChainLaw {
+        n: 51,
+        kappa: 0.7,
+        alpha: 2e8,
+        tau: 4e-5,
+        trap_height: 6e-5,
+        ks_factor: 2e5,
+        beta_s: 400.0,
+        contact_area: ContactArea::Printed,
+    };
+    assert_eq!(s.model.law(), law);
+    let p = s.model.chain_params(&s.sphere, s.gravity);
+    assert_eq!((p.law(), p.sphere, p.gravity), (law, s.sphere, s.gravity));
+    // One table of ranges: the library's refusal is the scene's, at the key's line.
+    assert!(ChainLaw { n: 2, ..law }.validate().is_err());
+    assert_refused(
+        "[[spheres]]\nposition = [0, 0, 0.01]\n[model]\nn = 2\n",
+        4,
+        "model.n",
+    );
+}
