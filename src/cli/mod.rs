@@ -168,7 +168,11 @@ pub fn command() -> clap::Command {
         s.mut_args(|a| {
             let takes_numbers = a.get_value_delimiter().is_some()
                 || numeric.contains(&a.get_value_parser().type_id());
-            if takes_numbers {
+            // A flag whose value is optional (`--mass-loss [KG]`) must not take the next flag
+            // (`--mass-loss --json`) for its value: a negative value is written
+            // `--mass-loss=-1e-7`.
+            let value_optional = a.get_num_args().is_some_and(|r| r.min_values() == 0);
+            if takes_numbers && !value_optional {
                 a.allow_hyphen_values(true)
             } else {
                 a

@@ -316,6 +316,22 @@ fn negative_numbers_reach_the_range_check_of_their_flag() {
             stderr(&o)
         );
     }
+    // A flag whose value is optional never takes the next flag for its value: `--mass-loss
+    // --json` is the paper's mass loss, in JSON; a negative value, `--mass-loss=-1e-7`, is
+    // refused by name.
+    let o = run_in(&d, &["bounce", "--bounces", "2", "--mass-loss=-1e-7"]);
+    refused_naming(&o, &["--mass-loss"], "--mass-loss=-1e-7");
+    let o = run_in(&d, &["bounce", "--bounces", "2", "--mass-loss", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    let masses: Vec<f64> = v["bounces"]
+        .as_array()
+        .expect("bounces")
+        .iter()
+        .map(|b| b["mass"].as_f64().unwrap())
+        .collect();
+    assert_eq!(masses.len(), 2, "{v}");
+    assert!((masses[0] - masses[1] - 1.5e-7).abs() < 1e-12, "{masses:?}");
     assert_eq!(listing(&d), ["t.csv"]);
 }
 
