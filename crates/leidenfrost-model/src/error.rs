@@ -91,7 +91,7 @@ pub enum Error {
 
 /// The key an unstable step is named by in the library, before a front end names it as its
 /// user gave it ([`Error::named_key`], [`Error::with_step_field`]).
-pub const STEP_KEY: &str = "dt";
+pub(crate) const STEP_KEY: &str = "dt";
 
 /// Shorthand for results of this project.
 pub type Result<T> = std::result::Result<T, Error>;
@@ -225,11 +225,11 @@ pub fn check_count(key: &str, value: u64, lo: u64, hi: u64) -> Result<()> {
 pub const MAX_TEXT_INPUT: u64 = 16 << 20;
 
 /// Most bytes read from a table (contacts, tracks: 2 GiB).
-pub const MAX_TABLE_INPUT: u64 = 2 << 30;
+pub(crate) const MAX_TABLE_INPUT: u64 = 2 << 30;
 
 /// Reads the file at `path` as bytes, refusing it (bad input) beyond `limit` bytes, so that
 /// `/dev/zero` or a mistaken path to a huge file ends with a message, not out of memory.
-pub fn read_limited(path: &std::path::Path, limit: u64) -> Result<Vec<u8>> {
+pub(crate) fn read_limited(path: &std::path::Path, limit: u64) -> Result<Vec<u8>> {
     use std::io::Read;
     let file = std::fs::File::open(path).map_err(|e| Error::input(path, e))?;
     let mut bytes = Vec::new();

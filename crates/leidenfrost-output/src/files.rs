@@ -82,7 +82,7 @@ fn temporary_key(name: &[u8]) -> Vec<u8> {
 /// at it). For any legal name (up to 255 bytes) the temporary name is legal too: a name
 /// longer than 190 bytes is cut and hashed ([`temporary_key`]), an extension longer than 16
 /// bytes is not repeated.
-pub fn temporary_path(target: &Path) -> PathBuf {
+pub(crate) fn temporary_path(target: &Path) -> PathBuf {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     let name = target.file_name().map(name_bytes).unwrap_or_default();

@@ -24,7 +24,7 @@ pub const REFUSE_ABOVE: f64 = 3600.0;
 pub const TELL_ABOVE: f64 = 60.0;
 
 /// Wall time of one live chain impact at the default numerics, on one core [s].
-pub const CHAIN_IMPACT_SECONDS: f64 = 0.01;
+pub(crate) const CHAIN_IMPACT_SECONDS: f64 = 0.01;
 
 /// Wall time of one world step whatever the number of spheres: rapier's pipeline, the
 /// bookkeeping and the observers [s]. Measured with [`SPHERE_STEP_SECONDS`] (CPU time): 3.3 us
@@ -94,7 +94,7 @@ pub fn chain_impact(scene: &Scene) -> f64 {
 }
 
 /// Whether a run of `scene` at `fidelity` looks impacts up in response maps.
-pub fn needs_maps(scene: &Scene, fidelity: Fidelity) -> bool {
+pub(crate) fn needs_maps(scene: &Scene, fidelity: Fidelity) -> bool {
     match fidelity {
         Fidelity::Map => true,
         Fidelity::Auto => scene.sphere_count() > scene.output.trace_spheres.len(),
@@ -126,7 +126,7 @@ pub fn maps(scene: &Scene, fidelity: Fidelity, cache_dir: Option<&Path>) -> Vec<
 }
 
 /// The build of the map of `spec` on the machine's cores [s].
-pub fn map_build(spec: &MapSpec) -> f64 {
+pub(crate) fn map_build(spec: &MapSpec) -> f64 {
     let speeds = spec.speeds().unwrap_or_default();
     speeds
         .iter()

@@ -31,10 +31,10 @@ use toml::de::DeTable;
 use toml::{Table, Value};
 
 /// Most members a plan may expand to.
-pub const MAX_MEMBERS: usize = 100_000;
+pub(crate) const MAX_MEMBERS: usize = 100_000;
 
 /// Most replicates per parameter point.
-pub const MAX_REPLICATES: u64 = 10_000;
+pub(crate) const MAX_REPLICATES: u64 = 10_000;
 
 /// The keys a plan file may hold at its top level.
 const PLAN_KEYS: [&str; 6] = ["scene", "seed", "replicates", "set", "grid", "members"];
@@ -647,14 +647,14 @@ fn toml_error(source: &str, text: &str, e: &toml::de::Error, what: &str) -> Erro
 }
 
 /// The first draw of ChaCha8 stream `id` of the plan seed: adding members leaves the others'.
-pub fn member_seed(plan_seed: u64, id: u64) -> u64 {
+pub(crate) fn member_seed(plan_seed: u64, id: u64) -> u64 {
     let mut rng = ChaCha8Rng::seed_from_u64(plan_seed);
     rng.set_stream(id);
     rng.next_u64()
 }
 
 /// SHA-256 of `bytes`, lower-case hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
+pub(crate) fn sha256_hex(bytes: &[u8]) -> String {
     Sha256::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))

@@ -73,7 +73,7 @@ impl Plate {
     }
 
     /// Words for [`Plate::holds`], for messages.
-    pub fn holds_words(&self, r: f64) -> String {
+    pub(crate) fn holds_words(&self, r: f64) -> String {
         match self.shape {
             PlateShape::Flat => format!(
                 "|x| + r <= plate.radius and |y| + r <= plate.radius (r = {r} m, plate.radius = {} m)",
@@ -97,7 +97,7 @@ impl Plate {
 
     /// Gap [m] between a sphere of radius `r` centred at `c` and the surface (negative when
     /// it overlaps), and the unit normal of the surface there, pointing away from the plate.
-    pub fn gap_and_normal(&self, c: [f64; 3], r: f64) -> (f64, [f64; 3]) {
+    pub(crate) fn gap_and_normal(&self, c: [f64; 3], r: f64) -> (f64, [f64; 3]) {
         let p = Vector::new(c[0] as f32, c[1] as f32, c[2] as f32);
         let (foot, n) = match self.curvature_radius() {
             // The half-space z <= 0: its projection is the foot (x, y, 0), so the gap is z - r
@@ -144,7 +144,7 @@ impl Plate {
     }
 
     /// Whether a sphere of radius `r` at `c` is inside the rim wall (and below its top).
-    pub fn inside_wall(&self, c: [f64; 3], r: f64) -> bool {
+    pub(crate) fn inside_wall(&self, c: [f64; 3], r: f64) -> bool {
         let limit = self.radius - r + 1e-9;
         match self.curvature_radius() {
             None => c[0].abs() <= limit && c[1].abs() <= limit,
@@ -155,7 +155,7 @@ impl Plate {
     /// Keeps a sphere inside the rim wall: if it has crossed the wall (and is below its top),
     /// puts it back against the wall and reverses its outward horizontal velocity with
     /// restitution `e`. Returns whether it hit.
-    pub fn rim_bounce(&self, c: &mut [f64; 3], v: &mut [f64; 3], r: f64, e: f64) -> bool {
+    pub(crate) fn rim_bounce(&self, c: &mut [f64; 3], v: &mut [f64; 3], r: f64, e: f64) -> bool {
         if self.rim_height <= 0.0 {
             return false;
         }

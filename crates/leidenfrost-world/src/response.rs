@@ -467,7 +467,7 @@ impl MapSet {
 
 /// Impact speeds the map is probed at [m/s]: drops of the bottom from about 0.5 mm to 11 cm,
 /// the bounces a run sees.
-pub const PROBE_SPEEDS: [f64; 2] = [0.1, 1.5];
+pub(crate) const PROBE_SPEEDS: [f64; 2] = [0.1, 1.5];
 
 /// Removes the temporary map files ([`write_whole`]'s `.map-<key>.json.<pid>.<nanos>.partial`)
 /// in the cache `dir` whose process is no longer running (killed while writing). Linux only

@@ -208,37 +208,37 @@ impl ChainParams {
     }
 
     /// Point mass m = M/N [kg].
-    pub fn point_mass(&self) -> f64 {
+    pub(crate) fn point_mass(&self) -> f64 {
         self.sphere.mass / self.n as f64
     }
 
     /// Spring rest length delta = d/(N-1) [m].
-    pub fn rest_length(&self) -> f64 {
+    pub(crate) fn rest_length(&self) -> f64 {
         self.sphere.diameter / (self.n - 1) as f64
     }
 
     /// Surface penalty stiffness k_s [N/m].
-    pub fn surface_stiffness(&self) -> f64 {
+    pub(crate) fn surface_stiffness(&self) -> f64 {
         self.ks_factor * self.kappa / self.rest_length()
     }
 
     /// Area [m^2] the vapour pushes on with the chain's centre at `centre_height` [m].
-    pub fn contact_area_at(&self, centre_height: f64) -> f64 {
+    pub(crate) fn contact_area_at(&self, centre_height: f64) -> f64 {
         self.contact_area.area(&self.sphere, centre_height)
     }
 
     /// Sound speed c = sqrt(3 kappa delta / m) [m/s] (small strains).
-    pub fn sound_speed(&self) -> f64 {
+    pub(crate) fn sound_speed(&self) -> f64 {
         (3.0 * self.kappa * self.rest_length() / self.point_mass()).sqrt()
     }
 
     /// Time [s] sound takes to cross one spring, delta / c.
-    pub fn bond_transit_time(&self) -> f64 {
+    pub(crate) fn bond_transit_time(&self) -> f64 {
         self.rest_length() / self.sound_speed()
     }
 
     /// Tangent stiffness [N/m] of one spring at stretch `lambda`: kappa (1 + 2 lambda^-3) / delta.
-    pub fn spring_stiffness(&self, lambda: f64) -> f64 {
+    pub(crate) fn spring_stiffness(&self, lambda: f64) -> f64 {
         self.kappa * (1.0 + 2.0 / (lambda * lambda * lambda)) / self.rest_length()
     }
 
@@ -280,7 +280,7 @@ impl ChainParams {
 }
 
 /// Accepted range of gravity for impacts and worlds [m/s^2]: (0, 1000].
-pub const GRAVITY_RANGE: [f64; 2] = [0.0, 1e3];
+pub(crate) const GRAVITY_RANGE: [f64; 2] = [0.0, 1e3];
 
 /// Refuses a gravity [m/s^2] outside (0, 1000], with the reason for 0.
 pub fn check_gravity(g: f64) -> Result<()> {

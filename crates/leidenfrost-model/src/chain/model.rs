@@ -279,7 +279,7 @@ impl Chain {
     }
 
     /// Whether the penalty acts on the bottom mass.
-    pub fn in_contact(&self) -> bool {
+    pub(crate) fn in_contact(&self) -> bool {
         self.s.in_contact
     }
 
@@ -316,7 +316,7 @@ impl Chain {
 
     /// Whether the chain flies free: off the plate, above it, and its centre above d/2, where
     /// no vapour pushes (the contact area of either law is zero there).
-    pub fn in_free_flight(&self) -> bool {
+    pub(crate) fn in_free_flight(&self) -> bool {
         !self.s.in_contact && self.gap() > 0.0 && self.centre_height() > self.params.sphere.radius()
     }
 
@@ -353,7 +353,7 @@ impl Chain {
     }
 
     /// Stored elastic energy of the springs [J]: W(lambda) = kappa delta (lambda^2/2 + 1/lambda - 3/2).
-    pub fn elastic_energy(&self) -> f64 {
+    pub(crate) fn elastic_energy(&self) -> f64 {
         let kd = self.params.kappa * self.delta;
         self.buf()
             .y
@@ -367,7 +367,7 @@ impl Chain {
 
     /// Energy in motion relative to the centre of mass plus elastic energy [J]: the internal
     /// vibration, conserved in flight.
-    pub fn internal_energy(&self) -> f64 {
+    pub(crate) fn internal_energy(&self) -> f64 {
         // sum m (v - vc)^2 / 2 = (sum m v^2 - M vc^2) / 2, in one pass without a copy.
         let b = self.buf();
         let n = b.w.len();
@@ -403,7 +403,7 @@ impl Chain {
     /// Farthest the bottom mass can reach below its place in an unstrained chain, relative to
     /// the centre of mass, with internal energy `e_int` [m]: [`max_bottom_offset`] for this
     /// chain.
-    pub fn bottom_reach(&self, e_int: f64) -> f64 {
+    pub(crate) fn bottom_reach(&self, e_int: f64) -> f64 {
         self.delta * max_bottom_offset(self.len(), e_int / (self.params.kappa * self.delta))
     }
 
@@ -794,7 +794,7 @@ impl Chain {
 /// iteration in log mu and taken on the side of at least e (a larger offset): the answer is an
 /// upper bound. It is below the Cauchy-Schwarz bound from phi(s) >= s^2 / 2,
 /// sqrt(2 e sum w_j^2), by a factor up to sqrt(3) (phi ~ 3 s^2 / 2 for small strains).
-pub fn max_bottom_offset(n: usize, e: f64) -> f64 {
+pub(crate) fn max_bottom_offset(n: usize, e: f64) -> f64 {
     if e.is_nan() || e <= 0.0 || n < 2 {
         return 0.0;
     }

@@ -105,10 +105,10 @@ pub const ADAPTIVE_TOLERANCE_PER_ACCURACY: f64 = 0.6;
 /// margin on the step because that error is not smooth in the step (late near-misses of the
 /// ringing bottom switch touches on and off: 1.427 us erred by 2.51e-3 where 1.457 us erred
 /// by 1.73e-3 and 1.5 us by 2.02e-3).
-pub const FIXED_STEP_PER_TRANSIT: f64 = 0.85 * 0.0790;
+pub(crate) const FIXED_STEP_PER_TRANSIT: f64 = 0.85 * 0.0790;
 
 /// The largest rebound error [-] over the Fig. 4d heights of a fixed step of 1.5e-6 s.
-pub const FIXED_REFERENCE_ACCURACY: f64 = 2.02e-3;
+pub(crate) const FIXED_REFERENCE_ACCURACY: f64 = 2.02e-3;
 
 /// Exponents of the fixed step's dependence on the accuracy target, below and above the
 /// reference: the step is FIXED_STEP_PER_TRANSIT (target / reference)^exponent. Measured
@@ -119,7 +119,7 @@ pub const FIXED_REFERENCE_ACCURACY: f64 = 2.02e-3;
 /// fourth order in the phase, lower at the plate's switches); the exponents are the smallest
 /// (below) and largest (above) that keep every measured step's error within the target it
 /// would be chosen for.
-pub const FIXED_ACCURACY_EXPONENTS: [f64; 2] = [0.34, 0.29];
+pub(crate) const FIXED_ACCURACY_EXPONENTS: [f64; 2] = [0.34, 0.29];
 
 /// How the chain is stepped, declared once with its defaults and ranges: the scene's `[model]`
 /// keys of the same names and, with the `clap` feature, the command line's flags (whose help
@@ -191,7 +191,7 @@ impl Numerics {
     }
 
     /// The policy in force: fixed when a step is given, else `policy`.
-    pub fn effective_policy(&self) -> StepPolicy {
+    pub(crate) fn effective_policy(&self) -> StepPolicy {
         if self.dt.is_some() {
             StepPolicy::Fixed
         } else {
@@ -213,12 +213,12 @@ impl Numerics {
     }
 
     /// Tolerance of the adaptive policy [m/s]: local error of the heights per unit time.
-    pub fn adaptive_tolerance(&self) -> f64 {
+    pub(crate) fn adaptive_tolerance(&self) -> f64 {
         ADAPTIVE_TOLERANCE_PER_ACCURACY * self.accuracy
     }
 
     /// The fixed policy's step for the accuracy target, in bond transit times [-].
-    pub fn fixed_step_in_transits(&self) -> f64 {
+    pub(crate) fn fixed_step_in_transits(&self) -> f64 {
         let ratio = self.accuracy / FIXED_REFERENCE_ACCURACY;
         let exponent = if ratio < 1.0 {
             FIXED_ACCURACY_EXPONENTS[0]

@@ -567,7 +567,7 @@ fn mark_frontier(rows: &mut [TradeoffRow]) {
 }
 
 /// N tried, from the coarsest, by [`smallest_n`] (those below the chain's own N).
-pub const N_CANDIDATES: [usize; 7] = [11, 21, 51, 101, 151, 175, 191];
+pub(crate) const N_CANDIDATES: [usize; 7] = [11, 21, 51, 101, 151, 175, 191];
 
 /// One N measured by [`smallest_n`].
 #[derive(Debug, Clone, Serialize)]

@@ -22,7 +22,7 @@ use std::sync::LazyLock;
 pub const MAX_PLAN_JSON: u64 = 128 << 20;
 
 /// Most bytes of a member's `member.json` or `summary.json` read back (the limit of scenes).
-pub const MAX_MEMBER_JSON: u64 = leidenfrost_model::error::MAX_TEXT_INPUT;
+pub(crate) const MAX_MEMBER_JSON: u64 = leidenfrost_model::error::MAX_TEXT_INPUT;
 
 /// The files of a complete member besides its manifest, each listed in `member.json` with its
 /// size and SHA-256.
@@ -36,7 +36,7 @@ pub const MEMBER_FILES: [&str; 5] = [
 
 /// The [`RunSummary`] fields that are not merged: how the run was made, not what it found, and
 /// (also left out of `summary.json`, [`MACHINE_KEYS`]) what depends on the machine.
-pub const NOT_MERGED: [&str; 8] = [
+pub(crate) const NOT_MERGED: [&str; 8] = [
     "fidelity",
     "levels",
     "map_from_cache",
@@ -49,7 +49,8 @@ pub const NOT_MERGED: [&str; 8] = [
 
 /// The [`RunSummary`] fields that depend on the machine: kept in `member.json` only (its wall
 /// time), so that a member's files are reproducible.
-pub const MACHINE_KEYS: [&str; 3] = ["wall_seconds", "realtime_factor", "chain_wall_seconds"];
+pub(crate) const MACHINE_KEYS: [&str; 3] =
+    ["wall_seconds", "realtime_factor", "chain_wall_seconds"];
 
 /// The merged summary fields in column order: [`RunSummary`]'s fields as serde writes them,
 /// less [`NOT_MERGED`]; `tracks.*` ([`TRACK_COLUMNS`]) follow.
@@ -62,7 +63,7 @@ pub static SUMMARY_COLUMNS: LazyLock<Vec<String>> = LazyLock::new(|| {
 });
 
 /// The merged summary fields that are counts (serialised as integers), checked as such.
-pub static SUMMARY_COUNTS: LazyLock<Vec<String>> = LazyLock::new(|| {
+pub(crate) static SUMMARY_COUNTS: LazyLock<Vec<String>> = LazyLock::new(|| {
     serialised_keys(&RunSummary::example())
         .into_iter()
         .filter(|(k, integer)| *integer && SUMMARY_COLUMNS.contains(k))
@@ -355,7 +356,7 @@ pub struct Manifest {
 }
 
 /// Reads the JSON object at `path` (at most `limit` bytes); errors name the file.
-pub fn read_json_object(
+pub(crate) fn read_json_object(
     path: &Path,
     limit: u64,
 ) -> std::result::Result<serde_json::Map<String, serde_json::Value>, String> {

@@ -123,7 +123,7 @@ impl Scene {
     /// Initial state of every sphere, by id: the explicit list followed by the spawned ones,
     /// placed by rejection sampling from [`Scene::seed`] (ChaCha8) without overlapping any
     /// sphere placed before. The same scene gives the same spheres.
-    pub fn try_initial_spheres(&self) -> Result<Vec<SphereSpec>> {
+    pub(crate) fn try_initial_spheres(&self) -> Result<Vec<SphereSpec>> {
         self.place(&Locator::new("scene", "", None))
     }
 }

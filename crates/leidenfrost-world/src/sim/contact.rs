@@ -52,7 +52,7 @@ pub(super) struct Finished {
 
 impl Contact {
     /// Whether a live chain computes it.
-    pub fn is_live(&self) -> bool {
+    pub(crate) fn is_live(&self) -> bool {
         matches!(self.normal, Normal::Chain(_))
     }
 

@@ -50,7 +50,7 @@ const WAKE_SPEED: f64 = 1e-3;
 const TRACE_INTERVAL: f64 = 2e-5;
 
 /// Most worker threads a run may ask for.
-pub const MAX_THREADS: u64 = 1024;
+pub(crate) const MAX_THREADS: u64 = 1024;
 
 /// Refuses more worker threads than [`MAX_THREADS`] (0: all cores), named `threads`.
 pub fn check_threads(threads: usize) -> Result<()> {
@@ -465,7 +465,7 @@ impl World {
     }
 
     /// Whether the run has reached its duration.
-    pub fn is_finished(&self) -> bool {
+    pub(crate) fn is_finished(&self) -> bool {
         self.steps >= self.total_steps
     }
 

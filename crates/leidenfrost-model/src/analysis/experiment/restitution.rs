@@ -108,7 +108,7 @@ impl RestitutionCurve {
     ///
     /// Errors for no pairs, a non-positive or non-finite height, or a non-positive or
     /// non-finite `bins_per_decade`.
-    pub fn from_pairs(pairs: &[(f64, f64)], bins_per_decade: f64) -> Result<Self> {
+    pub(crate) fn from_pairs(pairs: &[(f64, f64)], bins_per_decade: f64) -> Result<Self> {
         if !(bins_per_decade.is_finite() && bins_per_decade > 0.0) {
             return Err(Error::invalid(
                 "bins per decade",
