@@ -5,8 +5,8 @@
 
 mod common;
 
-use leidenfrost::analysis::tracks::read::{Units, read_tracks};
-use leidenfrost::analysis::tracks::{Arena, StatsOptions};
+use leidenfrost::tracks::read::{Units, read_tracks};
+use leidenfrost::tracks::{Arena, StatsOptions};
 use leidenfrost::world::calibrate::{KickSearch, calibrate_kicks, simulated_stats};
 use leidenfrost::world::scene::{Kicks, parse_scene};
 use leidenfrost::world::sim::RunOptions;

@@ -16,10 +16,10 @@
 //!   one left by a killed run is removed by the next run of the member, under the member's lock.
 
 use super::print;
-use leidenfrost::analysis::tracks::StatsOptions;
 use leidenfrost::error::{Error, Result, check_count};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::table::CsvStream;
+use leidenfrost::tracks::StatsOptions;
 use leidenfrost::world::ensemble::{
     self, MEMBER_FILES, Manifest, Member, MemberState, Plan, PlanRecord, SUMMARY_COLUMNS, Shard,
     TRACK_COLUMNS,

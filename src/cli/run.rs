@@ -3,7 +3,6 @@
 use super::tracks::CameraArgs;
 use super::{names, print};
 use clap::{Args, ValueEnum};
-use leidenfrost::analysis::tracks::read::{Units, read_tracks};
 use leidenfrost::error::{Error, Result, check_count};
 use leidenfrost::output::camera::{FrameSampler, FrameSink, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
@@ -11,6 +10,7 @@ use leidenfrost::output::plot;
 use leidenfrost::output::plot::world::Trails;
 use leidenfrost::output::recording::{self, Recorder};
 use leidenfrost::output::table::CsvStream;
+use leidenfrost::tracks::read::{Units, read_tracks};
 use leidenfrost::world::response::MapSource;
 use leidenfrost::world::scene::{self, Fidelity};
 use leidenfrost::world::sim::{

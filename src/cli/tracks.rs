@@ -3,14 +3,14 @@
 
 use super::{names, print};
 use clap::Args;
-use leidenfrost::analysis::tracks::read::{Format, Units, read_tracks};
-use leidenfrost::analysis::tracks::{Arena, StatsOptions, TrackStats, Tracks};
 use leidenfrost::error::{Result, check_range};
 use leidenfrost::material::Sphere;
 use leidenfrost::output::camera::{Camera, DEFAULT_FPS, DEFAULT_SIZE, FrameSampler, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::plot;
 use leidenfrost::output::video::{ImageSink, Look, PngSequence, Renderer};
+use leidenfrost::tracks::read::{Format, Units, read_tracks};
+use leidenfrost::tracks::{Arena, StatsOptions, TrackStats, Tracks};
 use leidenfrost::world::calibrate::{self, KickSearch};
 use leidenfrost::world::plate::{Plate, PlateShape};
 use leidenfrost::world::scene::{self, Fidelity, Scene};
@@ -127,9 +127,20 @@ pub struct TracksArgs {
     /// Bin width of g(r) [m] (default a tenth of a diameter), at least --pair-cutoff / 1e5.
     #[arg(long)]
     pair_bin: Option<f64>,
-    /// Draw the statistics of every file overlaid (MSD, VACF, speeds, g(r)) to this PNG.
+    /// Wavenumber of F_s(k, t) [1/m], repeatable (default 2 pi / diameter).
+    #[arg(long = "wavenumber")]
+    wavenumbers: Vec<f64>,
+    /// Contact distance of the clusters [m] (default 1.1 diameters).
+    #[arg(long)]
+    cluster_distance: Option<f64>,
+    /// Draw the statistics of every file overlaid (MSD, VACF, speeds, g(r), F_s, alpha_2, van
+    /// Hove, velocity components, S(k), g_6, clusters, number fluctuations, C_vv, free times)
+    /// to this PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
+    /// Write every curve of every file to this CSV (file, statistic, parameter, x, y; SI).
+    #[arg(long)]
+    csv: Option<PathBuf>,
     /// Print one JSON object (SI units) instead of text.
     #[arg(long)]
     json: bool,
@@ -159,10 +170,15 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
     if let Some(p) = &a.plot {
         out.check("--plot", p)?;
     }
+    if let Some(p) = &a.csv {
+        out.check("--csv", p)?;
+    }
     let (mut opts, _) = stats_setup(a.scene.as_deref(), a.diameter, a.max_lag)?;
     opts.subtract_drift = a.subtract_drift;
     opts.pair_cutoff = a.pair_cutoff;
     opts.pair_bin = a.pair_bin;
+    opts.wavenumbers = a.wavenumbers.clone();
+    opts.cluster_distance = a.cluster_distance;
     let units = Units {
         metres_per_pixel: a.metres_per_pixel,
         fps: a.fps,
@@ -182,6 +198,9 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
         let labelled: Vec<(&str, &TrackStats)> =
             sets.iter().map(|(n, _, s)| (n.as_str(), s)).collect();
         out.write(path, |tmp| plot::track_stats(tmp, &labelled, opts.diameter))?;
+    }
+    if let Some(path) = &a.csv {
+        out.write(path, |tmp| write_curves(tmp, &sets))?;
     }
     out.commit()?;
     let comparisons: Vec<serde_json::Value> = sets
@@ -221,17 +240,96 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
                 st.contact_rate,
                 fmt_opt(st.wall_fraction),
             );
+            let (d, x) = (&st.displacements, &st.structure);
+            let tau = d.self_scattering.relaxation_time.first().copied().flatten();
+            let a2 = d
+                .non_gaussian
+                .alpha2
+                .iter()
+                .copied()
+                .filter(|v| v.is_finite())
+                .fold(f64::NAN, f64::max);
+            s += &format!(
+                "  F_s relaxation {} s at k {:.1} /m; alpha_2 peak {}; velocity kurtosis {:.2}, {:.2}\n  hexatic {:.3} (local {:.3}); mean cluster {:.2} spheres; number-fluctuation exponent {}; polar order {:.3}\n  free time mean {} s, free path mean {} m\n",
+                fmt_opt(tau),
+                d.self_scattering
+                    .wavenumbers
+                    .first()
+                    .copied()
+                    .unwrap_or(f64::NAN),
+                fmt_opt(a2.is_finite().then_some(a2)),
+                st.velocity_components.kurtosis[0],
+                st.velocity_components.kurtosis[1],
+                x.hexatic.global,
+                x.hexatic.local_mean,
+                x.clusters.mean_size,
+                fmt_opt(x.number_fluctuations.exponent),
+                x.velocity.polar_order,
+                fmt_opt(
+                    st.collisions
+                        .mean_free_time
+                        .is_finite()
+                        .then_some(st.collisions.mean_free_time)
+                ),
+                fmt_opt(
+                    st.collisions
+                        .mean_free_path
+                        .is_finite()
+                        .then_some(st.collisions.mean_free_path)
+                ),
+            );
         }
         for (n, _, st) in sets.iter().skip(1) {
             let d = sets[0].2.distance(st);
             s += &format!(
-                "{n} against {}: speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}, g(r) RMS {:.3}\n",
-                sets[0].0, d.speed_ks, d.msd_log_rms, d.vacf_rms, d.pair_correlation_rms
+                "{n} against {}: speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}, g(r) RMS {:.3}\n  F_s RMS {:.3}, alpha_2 RMS {:.3}, S(k) RMS {:.3}, hexatic {:.3}, g_6 RMS {:.3}, cluster size {:.3}, C_vv RMS {:.3}, polar {:.3}, free time {:.3}\n",
+                sets[0].0,
+                d.speed_ks,
+                d.msd_log_rms,
+                d.vacf_rms,
+                d.pair_correlation_rms,
+                d.self_scattering_rms,
+                d.non_gaussian_rms,
+                d.structure_factor_rms,
+                d.hexatic_difference,
+                d.g6_rms,
+                d.cluster_size_relative,
+                d.velocity_correlation_rms,
+                d.polar_order_difference,
+                d.free_time_relative
             );
         }
         s.trim_end().to_string()
     })?;
     Ok(())
+}
+
+/// Every curve of every dataset, one row per point: file, statistic, parameter, x, y.
+fn write_curves(path: &Path, sets: &[(String, Format, TrackStats)]) -> Result<()> {
+    let fail = |e: csv::Error| leidenfrost::Error::output(path, e);
+    let mut w = csv::Writer::from_path(path).map_err(fail)?;
+    w.write_record(["file", "statistic", "parameter", "x", "y"])
+        .map_err(fail)?;
+    for (name, _, st) in sets {
+        for c in st.curves() {
+            let p = if c.parameter.is_nan() {
+                String::new()
+            } else {
+                c.parameter.to_string()
+            };
+            for (x, y) in c.x.iter().zip(&c.y) {
+                w.write_record([
+                    name.as_str(),
+                    c.statistic,
+                    &p,
+                    &x.to_string(),
+                    &y.to_string(),
+                ])
+                .map_err(fail)?;
+            }
+        }
+    }
+    w.flush().map_err(|e| leidenfrost::Error::output(path, e))
 }
 
 fn fmt_opt(v: Option<f64>) -> String {

@@ -4,10 +4,10 @@
 //! hostile tracks CSVs (in the library, and through the command line).
 
 use super::*;
-use leidenfrost::analysis::tracks::pairs::{self, Frame, Region};
-use leidenfrost::analysis::tracks::read::{Units, parse_tracks};
-use leidenfrost::analysis::tracks::{Arena, StatsOptions, TrackStats};
 use leidenfrost::error::Error;
+use leidenfrost::tracks::pairs::{self, Frame, Region};
+use leidenfrost::tracks::read::{Units, parse_tracks};
+use leidenfrost::tracks::{Arena, StatsOptions, TrackStats};
 use proptest::prelude::*;
 use std::cell::Cell;
 
@@ -886,7 +886,8 @@ fn check_csv(c: &CsvCase) -> Result<Outcome, TestCaseError> {
     opts.max_lag = c.max_lag;
     let text = String::from_utf8_lossy(&c.bytes).into_owned();
     let result = parse_tracks(&c.bytes, "hostile.csv", &units)
-        .and_then(|(t, _)| t.stats(&opts, "hostile.csv"));
+        .and_then(|(t, _)| t.stats(&opts, "hostile.csv"))
+        .map_err(Error::from);
     match result {
         Err(e) => {
             prop_assert!(e.is_bad_input(), "not bad input: {e}\n{text}");

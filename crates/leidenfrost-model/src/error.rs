@@ -182,6 +182,26 @@ impl Error {
     }
 }
 
+/// The track statistics' errors, with the same words and kind (all bad input).
+impl From<leidenfrost_tracks::error::Error> for Error {
+    fn from(e: leidenfrost_tracks::error::Error) -> Self {
+        use leidenfrost_tracks::error::Error as E;
+        match e {
+            E::InvalidParameter {
+                field,
+                value,
+                range,
+            } => Error::InvalidParameter {
+                field,
+                value,
+                range,
+            },
+            E::InvalidKey { key, value, range } => Error::InvalidKey { key, value, range },
+            E::Input { path, source } => Error::Input { path, source },
+        }
+    }
+}
+
 /// Checks that `value` is finite and inside `[lo, hi]`; names the parameter `key` otherwise
 /// (an [`Error::InvalidKey`]: the front end names it as its user gave it).
 pub fn check_range(key: &str, value: f64, lo: f64, hi: f64) -> Result<()> {

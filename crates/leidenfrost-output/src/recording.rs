@@ -524,10 +524,7 @@ impl Recorder {
     /// Filmed tracks (positions in metres on the plate, frames at their frame interval), shown
     /// as `top/video` in the top-down view, in white, on the same `sim_time` axis: frame k at
     /// k times the interval.
-    pub fn video_tracks(
-        &mut self,
-        tracks: &leidenfrost_model::analysis::tracks::Tracks,
-    ) -> Result<()> {
+    pub fn video_tracks(&mut self, tracks: &leidenfrost_tracks::Tracks) -> Result<()> {
         let frames = tracks.by_frame();
         let rec = self.stream();
         let radius = self.radii.first().copied().unwrap_or(0.005) as f32;

@@ -45,10 +45,7 @@ impl Recorder {
     }
 
     /// Unreachable: no recorder exists.
-    pub fn video_tracks(
-        &mut self,
-        _tracks: &leidenfrost_model::analysis::tracks::Tracks,
-    ) -> Result<()> {
+    pub fn video_tracks(&mut self, _tracks: &leidenfrost_tracks::Tracks) -> Result<()> {
         match self.never {}
     }
 

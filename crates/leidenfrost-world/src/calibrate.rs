@@ -19,8 +19,8 @@
 
 use crate::scene::{Kicks, Scene};
 use crate::sim::{RunOptions, TrackSampler, run};
-use leidenfrost_model::analysis::tracks::{StatsDistance, StatsOptions, TrackStats};
 use leidenfrost_model::error::{Error, Result, check_count, check_range};
+use leidenfrost_tracks::{StatsDistance, StatsOptions, TrackStats};
 use serde::Serialize;
 
 /// How to search.
@@ -142,7 +142,7 @@ pub fn simulated_stats(
         ..opts.clone()
     };
     run(&sc, &opts, &mut sampler)?;
-    sampler.into_tracks().stats(stats, "the simulated tracks")
+    Ok(sampler.into_tracks().stats(stats, "the simulated tracks")?)
 }
 
 /// Fits the kicks of `scene` to the `video` statistics (see the module's documentation).

@@ -1,10 +1,12 @@
-//! The track statistics of one or more datasets, overlaid: MSD, VACF, speed distribution, g(r).
+//! The track statistics of one or more datasets, overlaid: MSD, VACF, speed distribution, g(r),
+//! F_s(k, t), α₂(t), G_s(r, t), velocity components, S(k), g₆(r), cluster sizes, number
+//! fluctuations, C_vv(r) and free times.
 
 use super::*;
-use leidenfrost_model::analysis::tracks::TrackStats;
+use leidenfrost_tracks::TrackStats;
 
-/// Pixel size of the four-panel statistics figure.
-const FOUR_PANELS: (u32, u32) = (1400, 1100);
+/// Pixel size of the statistics figure (5 × 3 panels).
+const PANELS: (u32, u32) = (3000, 1650);
 
 /// Colours of the datasets, in turn.
 const DATASET_COLORS: [RGBColor; 6] = [
@@ -16,10 +18,118 @@ const DATASET_COLORS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-/// Four panels for labelled datasets: the MSD against lag time (log-log, with the ballistic
-/// t^2 and diffusive t slopes for reference), the normalised VACF against lag time, the
-/// horizontal speed distribution and the pair correlation g(r) (r in diameters of `diameter`
-/// [m]).
+/// One panel of curves, one per dataset, drawn in the datasets' styles.
+#[allow(clippy::too_many_arguments)]
+fn panel<X, Y>(
+    area: &Area<'_>,
+    title: &str,
+    x: X,
+    y: Y,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+    position: SeriesLabelPosition,
+) -> DrawResult
+where
+    X: AsRangedCoord<Value = f64>,
+    Y: AsRangedCoord<Value = f64>,
+    X::CoordDescType: Axis,
+    Y::CoordDescType: Axis,
+{
+    let mut c = chart(area, title, x, y, MAIN)?;
+    axes(&mut c, x_desc, y_desc, MAIN)?;
+    for (k, (label, pts)) in series.iter().enumerate() {
+        let st = Style::thin(
+            DATASET_COLORS[k % DATASET_COLORS.len()],
+            k.is_multiple_of(2),
+        );
+        c.draw_series(st.elements(pts))?
+            .label(label.as_str())
+            .legend(st.legend());
+    }
+    legend(&mut c, position, MAIN)
+}
+
+/// The panels after the first four: one curve per dataset from `pick`, on log or linear axes.
+#[allow(clippy::too_many_arguments)]
+fn curves_panel(
+    area: &Area<'_>,
+    sets: &[(&str, &TrackStats)],
+    title: &str,
+    (log_x, log_y): (bool, bool),
+    x_desc: &str,
+    y_desc: &str,
+    position: SeriesLabelPosition,
+    pick: impl Fn(&TrackStats) -> (String, Vec<(f64, f64)>),
+) -> DrawResult {
+    let series: Vec<(String, Vec<(f64, f64)>)> = sets
+        .iter()
+        .map(|(label, s)| {
+            let (note, pts) = pick(s);
+            let name = if note.is_empty() {
+                label.to_string()
+            } else {
+                format!("{label}: {note}")
+            };
+            (name, drawable(pts, log_x, log_y))
+        })
+        .collect();
+    let xs = || series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
+    let ys = || series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
+    match (log_x, log_y) {
+        (true, true) => panel(
+            area,
+            title,
+            log_axis(log_range(xs())),
+            log_axis(log_range(ys())),
+            x_desc,
+            y_desc,
+            &series,
+            position,
+        ),
+        (true, false) => panel(
+            area,
+            title,
+            log_axis(log_range(xs())),
+            linear_range(ys().chain([0.0])),
+            x_desc,
+            y_desc,
+            &series,
+            position,
+        ),
+        (false, true) => panel(
+            area,
+            title,
+            linear_range(xs()),
+            log_axis(log_range(ys())),
+            x_desc,
+            y_desc,
+            &series,
+            position,
+        ),
+        (false, false) => panel(
+            area,
+            title,
+            linear_range(xs().chain([0.0])),
+            linear_range(ys().chain([0.0])),
+            x_desc,
+            y_desc,
+            &series,
+            position,
+        ),
+    }
+}
+
+fn centres(e: &[f64]) -> Vec<f64> {
+    e.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect()
+}
+
+/// Fifteen panels for labelled datasets: the MSD against lag time (log-log), the normalised
+/// VACF, the horizontal speed distribution and the pair correlation g(r) (r in diameters of
+/// `diameter` [m]); then F_s(k, t) at the first wavenumber, α₂(t), G_s(r, t) at the middle van
+/// Hove lag, the x velocity component's density (log), S(k) (k in 2π / diameter), g₆(r),
+/// the cluster-size distribution, ΔN against ⟨N⟩, C_vv(r), the free-time distribution and the
+/// y velocity component's density.
 pub fn track_stats(path: &Path, sets: &[(&str, &TrackStats)], diameter: f64) -> Result<()> {
     let style = |k: usize| {
         Style::thin(
@@ -27,8 +137,8 @@ pub fn track_stats(path: &Path, sets: &[(&str, &TrackStats)], diameter: f64) -> 
             k.is_multiple_of(2),
         )
     };
-    render(path, FOUR_PANELS, |root| {
-        let panels = root.split_evenly((2, 2));
+    render(path, PANELS, |root| {
+        let panels = root.split_evenly((3, 5));
 
         // MSD.
         let msd: Vec<Vec<(f64, f64)>> = sets
@@ -158,6 +268,213 @@ pub fn track_stats(path: &Path, sets: &[(&str, &TrackStats)], diameter: f64) -> 
                 .label(*label)
                 .legend(st.legend());
         }
-        legend(&mut c, SeriesLabelPosition::UpperRight, MAIN)
+        legend(&mut c, SeriesLabelPosition::UpperRight, MAIN)?;
+
+        use SeriesLabelPosition::{LowerLeft, LowerRight, UpperLeft, UpperRight};
+        let zip = |x: &[f64], y: &[f64]| -> Vec<(f64, f64)> {
+            x.iter().copied().zip(y.iter().copied()).collect()
+        };
+        curves_panel(
+            &panels[4],
+            sets,
+            "self-intermediate scattering",
+            (LOG, LIN),
+            "lag time [s]",
+            "F_s(k, t) [-]",
+            LowerLeft,
+            |s| {
+                let f = &s.displacements.self_scattering;
+                let note = match (
+                    f.wavenumbers.first(),
+                    f.relaxation_time.first().copied().flatten(),
+                ) {
+                    (Some(k), Some(t)) => format!("k {} /m, tau {} s", num(*k), num(t)),
+                    (Some(k), None) => format!("k {} /m", num(*k)),
+                    _ => String::new(),
+                };
+                (
+                    note,
+                    f.fs.first().map_or(Vec::new(), |row| zip(&f.lag_time, row)),
+                )
+            },
+        )?;
+        curves_panel(
+            &panels[5],
+            sets,
+            "non-Gaussian parameter",
+            (LOG, LIN),
+            "lag time [s]",
+            "alpha_2(t) [-]",
+            UpperRight,
+            |s| {
+                let a = &s.displacements.non_gaussian;
+                (String::new(), zip(&a.lag_time, &a.alpha2))
+            },
+        )?;
+        curves_panel(
+            &panels[6],
+            sets,
+            "self van Hove",
+            (LIN, LIN),
+            "|displacement| [cm]",
+            "density [1/cm]",
+            UpperRight,
+            |s| {
+                let v = &s.displacements.van_hove;
+                let m = v.lag_time.len() / 2;
+                match (v.lag_time.get(m), v.r_edges.get(m), v.density.get(m)) {
+                    (Some(t), Some(e), Some(p)) => (
+                        format!("lag {} s", num(*t)),
+                        centres(e)
+                            .iter()
+                            .zip(p)
+                            .map(|(r, p)| (r * 100.0, p / 100.0))
+                            .collect(),
+                    ),
+                    _ => (String::new(), Vec::new()),
+                }
+            },
+        )?;
+        curves_panel(
+            &panels[7],
+            sets,
+            "velocity component x",
+            (LIN, LOG),
+            "v_x [m/s]",
+            "density [s/m]",
+            UpperRight,
+            |s| {
+                let v = &s.velocity_components;
+                (
+                    format!("kurtosis {}", num(v.kurtosis[0])),
+                    zip(&centres(&v.edges), &v.density_x),
+                )
+            },
+        )?;
+        let k_unit = std::f64::consts::TAU / diameter;
+        curves_panel(
+            &panels[8],
+            sets,
+            "static structure factor",
+            (LIN, LIN),
+            "k [2 pi / diameter]",
+            "S(k) [-]",
+            UpperRight,
+            |s| {
+                let f = &s.structure.structure_factor;
+                (
+                    String::new(),
+                    f.k.iter()
+                        .zip(&f.s)
+                        .map(|(k, v)| (k / k_unit, *v))
+                        .collect(),
+                )
+            },
+        )?;
+        curves_panel(
+            &panels[9],
+            sets,
+            "hexatic correlation",
+            (LIN, LIN),
+            "distance r [diameters]",
+            "g_6(r) [-]",
+            UpperRight,
+            |s| {
+                let h = &s.structure.hexatic;
+                (
+                    format!("psi_6 {}", num(h.global)),
+                    h.r.iter()
+                        .zip(&h.g6)
+                        .map(|(r, g)| (r / diameter, *g))
+                        .collect(),
+                )
+            },
+        )?;
+        curves_panel(
+            &panels[10],
+            sets,
+            "cluster sizes",
+            (LOG, LOG),
+            "size [spheres]",
+            "share of clusters [-]",
+            UpperRight,
+            |s| {
+                let c = &s.structure.clusters;
+                let sizes: Vec<f64> = c.size.iter().map(|&n| n as f64).collect();
+                (
+                    format!("mean {}", num(c.mean_size)),
+                    zip(&sizes, &c.fraction),
+                )
+            },
+        )?;
+        curves_panel(
+            &panels[11],
+            sets,
+            "number fluctuations",
+            (LOG, LOG),
+            "<N> [-]",
+            "Delta N [-]",
+            UpperLeft,
+            |s| {
+                let n = &s.structure.number_fluctuations;
+                let note = n
+                    .exponent
+                    .map_or(String::new(), |e| format!("exponent {}", num(e)));
+                (note, zip(&n.mean, &n.std))
+            },
+        )?;
+        curves_panel(
+            &panels[12],
+            sets,
+            "velocity correlation",
+            (LIN, LIN),
+            "distance r [diameters]",
+            "C_vv(r) [-]",
+            UpperRight,
+            |s| {
+                let v = &s.structure.velocity;
+                (
+                    format!("polar {}", num(v.polar_order)),
+                    v.r.iter()
+                        .zip(&v.cvv)
+                        .map(|(r, c)| (r / diameter, *c))
+                        .collect(),
+                )
+            },
+        )?;
+        curves_panel(
+            &panels[13],
+            sets,
+            "time between contacts",
+            (LIN, LIN),
+            "free time [s]",
+            "density [1/s]",
+            UpperRight,
+            |s| {
+                let c = &s.collisions;
+                let note = if c.mean_free_path.is_finite() {
+                    format!("free path {} cm", num(c.mean_free_path * 100.0))
+                } else {
+                    String::new()
+                };
+                (note, zip(&centres(&c.time_edges), &c.time_density))
+            },
+        )?;
+        curves_panel(
+            &panels[14],
+            sets,
+            "velocity component y",
+            (LIN, LOG),
+            "v_y [m/s]",
+            "density [s/m]",
+            LowerRight,
+            |s| {
+                let v = &s.velocity_components;
+                (
+                    format!("kurtosis {}", num(v.kurtosis[1])),
+                    zip(&centres(&v.edges), &v.density_y),
+                )
+            },
+        )
     })
 }

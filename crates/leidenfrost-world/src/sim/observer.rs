@@ -1,7 +1,7 @@
 //! What a run reports as it goes: track samples, impacts and chain traces, to an [`Observer`].
 
 use leidenfrost_model::Result;
-use leidenfrost_model::analysis::tracks::{Track, Tracks};
+use leidenfrost_tracks::{Track, Tracks};
 use serde::Serialize;
 
 /// One row of the tracks table.

@@ -11,8 +11,8 @@
 //!
 //! Every refusal names the source, the line (the header is line 1) and the column.
 
-use super::{Track, Tracks};
 use crate::error::{Error, Result};
+use crate::{Track, Tracks};
 use serde::Serialize;
 use std::path::Path;
 

@@ -10,8 +10,8 @@
 //! two dimensions (the long-lag slope of the MSD over 4), the sum stopped where C first falls
 //! to zero or below.
 
-use super::Tracks;
-use super::msd::{Correlator, reported_lags, slope};
+use crate::Tracks;
+use crate::msd::{Correlator, reported_lags, slope};
 use serde::Serialize;
 
 /// The velocity autocorrelation.

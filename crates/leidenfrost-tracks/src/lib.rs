@@ -1,6 +1,9 @@
+//! # leidenfrost-tracks
+//!
 //! Statistics of horizontal (x, y) tracks of many spheres, simulated or filmed from above: the
 //! quantities active-matter papers compare, computed as trackpy computes them where trackpy has
-//! them, so a filmed dataset and a simulated one can be set side by side.
+//! them (and as freud does for structure), so a filmed dataset and a simulated one can be set
+//! side by side. It depends on nothing of the simulator (no chain model, rapier or rerun).
 //!
 //! - [`msd`]: the mean-squared displacement, time-averaged per particle over all pairs of frames
 //!   present (gaps allowed), then ensemble-averaged with trackpy's weights (`trackpy.emsd`); fitted
@@ -11,6 +14,12 @@
 //! - [`pairs`]: the 2-D pair correlation g(r) with edge correction (trackpy's
 //!   `pair_correlation_2d` for a box, the same idea for a disc), the rate of sphere-sphere
 //!   contacts, and the time spent near a wall.
+//! - [`motion`]: the self-intermediate scattering function F_s(k, t) and its relaxation time,
+//!   the non-Gaussian parameter α₂(t), the self van Hove distribution G_s(r, t), and each
+//!   velocity component's distribution with its kurtosis.
+//! - [`structure`]: the static structure factor S(k), the hexatic order ψ₆ and g₆(r), cluster
+//!   sizes, number fluctuations ΔN against ⟨N⟩, the velocity correlation C_vv(r) and polar order.
+//! - [`collisions`]: the time between a sphere's contacts and its free path.
 //! - [`drift`]: trackpy's `compute_drift`, and its subtraction.
 //! - [`read`]: trackpy's CSV (`frame, particle, x, y`, pixels) and this project's tracks CSV
 //!   (`t, id, x, y, ...`, metres), with errors naming the line and column.
@@ -18,10 +27,14 @@
 //! Positions are in metres and times in seconds throughout; a dataset is a set of [`Track`]s
 //! sampled at whole frames of one frame interval.
 
+pub mod collisions;
 pub mod drift;
+pub mod error;
+pub mod motion;
 pub mod msd;
 pub mod pairs;
 pub mod read;
+pub mod structure;
 pub mod velocity;
 
 pub use read::MAX_FRAME_SPAN;
@@ -85,7 +98,7 @@ pub enum Arena {
 }
 
 /// How to compute the statistics.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct StatsOptions {
     /// Sphere diameter [m]: the contact distance, the wall distance, the g(r) scale.
     pub diameter: f64,
@@ -99,8 +112,22 @@ pub struct StatsOptions {
     pub pair_cutoff: Option<f64>,
     /// Bin width of g(r) [m]; `None`: a tenth of a diameter.
     pub pair_bin: Option<f64>,
-    /// Bins of the speed histogram [-].
+    /// Bins of the speed histogram and of each velocity component's [-].
     pub speed_bins: usize,
+    /// Wavenumbers of F_s(k, t) [1/m]; empty: 2π / diameter.
+    pub wavenumbers: Vec<f64>,
+    /// Lags of the van Hove distribution [frames] (those beyond the longest lag left out).
+    pub van_hove_lags: Vec<usize>,
+    /// Largest |k| of S(k) [1/m]; `None`: 4 × 2π / diameter.
+    pub k_max: Option<f64>,
+    /// Bins of S(k) [-].
+    pub k_bins: usize,
+    /// Contact distance of the clusters [m]; `None`: 1.1 diameters (spheres seen from above
+    /// rarely touch in the same frame: a tenth of a diameter of slack).
+    pub cluster_distance: Option<f64>,
+    /// Most frames of the structure statistics (S(k), ψ₆, clusters, ΔN, C_vv), evenly spaced
+    /// [-].
+    pub structure_frames: usize,
 }
 
 /// Most bins of g(r) (`pair_cutoff / pair_bin`) [-]: the histogram is sized by them.
@@ -132,7 +159,48 @@ impl StatsOptions {
         crate::error::check_range("pair_cutoff", cutoff, 1e-9, 1e3)?;
         crate::error::check_range("pair_bin", bin, cutoff / MAX_PAIR_BINS, cutoff)?;
         crate::error::check_count("speed_bins", self.speed_bins as u64, 1, 10_000)?;
+        crate::error::check_count("wavenumber", self.wavenumbers.len() as u64, 0, 16)?;
+        for &k in &self.wavenumbers {
+            crate::error::check_range("wavenumber", k, 1e-9, 1e12)?;
+        }
+        crate::error::check_count("van_hove_lag", self.van_hove_lags.len() as u64, 0, 16)?;
+        for &m in &self.van_hove_lags {
+            crate::error::check_count("van_hove_lag", m as u64, 1, MAX_FRAME_SPAN as u64)?;
+        }
+        let (k_max, _) = self.k_range();
+        crate::error::check_range("k_max", k_max, 1e-9, 1e12)?;
+        crate::error::check_count("k_bins", self.k_bins as u64, 1, 10_000)?;
+        crate::error::check_range("cluster_distance", self.cluster_distance(), 1e-9, 1e3)?;
+        crate::error::check_count(
+            "structure_frames",
+            self.structure_frames as u64,
+            1,
+            1_000_000,
+        )?;
         Ok(())
+    }
+
+    /// S(k)'s largest |k| [1/m] and bins.
+    pub fn k_range(&self) -> (f64, usize) {
+        (
+            self.k_max
+                .unwrap_or(4.0 * std::f64::consts::TAU / self.diameter),
+            self.k_bins,
+        )
+    }
+
+    /// The clusters' contact distance [m].
+    pub fn cluster_distance(&self) -> f64 {
+        self.cluster_distance.unwrap_or(1.1 * self.diameter)
+    }
+
+    /// F_s's wavenumbers [1/m].
+    pub fn fs_wavenumbers(&self) -> Vec<f64> {
+        if self.wavenumbers.is_empty() {
+            vec![std::f64::consts::TAU / self.diameter]
+        } else {
+            self.wavenumbers.clone()
+        }
     }
 
     /// Defaults for spheres of `diameter` [m] in `arena`.
@@ -145,6 +213,12 @@ impl StatsOptions {
             pair_cutoff: None,
             pair_bin: None,
             speed_bins: 40,
+            wavenumbers: Vec::new(),
+            van_hove_lags: vec![1, 10, 100],
+            k_max: None,
+            k_bins: 80,
+            cluster_distance: None,
+            structure_frames: 200,
         }
     }
 }
@@ -177,6 +251,14 @@ pub struct TrackStats {
     /// Share of sphere-frames whose edge is within one diameter of a wall (centre within 1.5
     /// diameters); `None` without a wall [-].
     pub wall_fraction: Option<f64>,
+    /// F_s(k, t), α₂(t), G_s(r, t).
+    pub displacements: motion::Displacements,
+    /// Each velocity component's distribution.
+    pub velocity_components: motion::VelocityComponents,
+    /// S(k), ψ₆, g₆(r), clusters, ΔN, C_vv(r), polar order.
+    pub structure: structure::Structure,
+    /// Time between contacts and free path.
+    pub collisions: collisions::Collisions,
 }
 
 /// Distances between two datasets' statistics, one per statistic.
@@ -197,6 +279,31 @@ pub struct StatsDistance {
     pub wall_fraction_difference: Option<f64>,
     /// |a - b| / mean of the persistence times; `None` unless both have one [-].
     pub persistence_time_relative: Option<f64>,
+    /// RMS difference of F_s(k, t) over the common lags, at the first wavenumber if both have
+    /// it [-].
+    pub self_scattering_rms: f64,
+    /// |a - b| / mean of the first wavenumber's relaxation times; `None` unless both have one.
+    pub relaxation_time_relative: Option<f64>,
+    /// RMS difference of α₂(t) over the common lags [-].
+    pub non_gaussian_rms: f64,
+    /// |a - b| of the velocity components' kurtosis, the mean of x and y [-].
+    pub kurtosis_difference: f64,
+    /// RMS difference of S(k) over the common bins [-].
+    pub structure_factor_rms: f64,
+    /// |a - b| of the global hexatic order [-].
+    pub hexatic_difference: f64,
+    /// RMS difference of g₆(r) over the common bins [-].
+    pub g6_rms: f64,
+    /// |a - b| / mean of the mean cluster sizes [-].
+    pub cluster_size_relative: f64,
+    /// |a - b| of the number-fluctuation exponents; `None` unless both have one [-].
+    pub number_fluctuation_exponent_difference: Option<f64>,
+    /// RMS difference of C_vv(r) over the common bins [-].
+    pub velocity_correlation_rms: f64,
+    /// |a - b| of the polar order [-].
+    pub polar_order_difference: f64,
+    /// |a - b| / mean of the mean free times [-] (NaN unless both have one).
+    pub free_time_relative: f64,
 }
 
 impl Tracks {
@@ -349,6 +456,16 @@ impl Tracks {
         let d = opts.diameter;
         let (cutoff, bin) = opts.pair_range();
         let arena = pairs::Region::of(opts.arena, &by_frame);
+        let (k_max, k_bins) = opts.k_range();
+        let structure_opts = structure::StructureOptions {
+            diameter: d,
+            k_max,
+            k_bins,
+            cutoff,
+            bin,
+            cluster_distance: opts.cluster_distance(),
+            frames: opts.structure_frames,
+        };
         Ok(TrackStats {
             particles: data.tracks.len(),
             frames: frames.len(),
@@ -362,11 +479,140 @@ impl Tracks {
             pair_correlation: pairs::pair_correlation(&by_frame, &arena, cutoff, bin),
             contact_rate: pairs::contact_rate(&by_frame, d, data.frame_interval),
             wall_fraction: pairs::wall_fraction(&by_frame, &arena, d),
+            displacements: motion::displacements(
+                data,
+                max_lag,
+                &opts.fs_wavenumbers(),
+                &opts.van_hove_lags,
+            ),
+            velocity_components: motion::velocity_components(data, opts.speed_bins.max(1)),
+            structure: structure::structure(
+                &by_frame,
+                &arena,
+                data.frame_interval,
+                &structure_opts,
+            ),
+            collisions: collisions::collisions(data, &by_frame, d),
         })
     }
 }
 
+/// One curve of a statistic, for tables and figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    /// The statistic (`msd`, `self_scattering`, `structure_factor`, ...).
+    pub statistic: &'static str,
+    /// Its parameter where it has one (the wavenumber [1/m] of F_s, the lag [s] of G_s), else
+    /// NaN.
+    pub parameter: f64,
+    /// Abscissae (in the statistic's units: [s], [m], [1/m], [-]).
+    pub x: Vec<f64>,
+    /// Values.
+    pub y: Vec<f64>,
+}
+
 impl TrackStats {
+    /// Every curve of these statistics: x and y columns of each (histograms at bin centres),
+    /// in SI units.
+    pub fn curves(&self) -> Vec<Curve> {
+        let centres =
+            |e: &[f64]| -> Vec<f64> { e.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect() };
+        let c = |statistic, parameter, x: &[f64], y: &[f64]| Curve {
+            statistic,
+            parameter,
+            x: x.to_vec(),
+            y: y.to_vec(),
+        };
+        let nan = f64::NAN;
+        let d = &self.displacements;
+        let st = &self.structure;
+        let mut out = vec![
+            c("msd", nan, &self.msd.lag_time, &self.msd.msd),
+            c("vacf", nan, &self.vacf.lag_time, &self.vacf.normalized),
+            c(
+                "speed_density",
+                nan,
+                &centres(&self.speed.histogram_edges),
+                &self.speed.histogram_density,
+            ),
+            c(
+                "pair_correlation",
+                nan,
+                &self.pair_correlation.r,
+                &self.pair_correlation.g,
+            ),
+        ];
+        for (k, fs) in d
+            .self_scattering
+            .wavenumbers
+            .iter()
+            .zip(&d.self_scattering.fs)
+        {
+            out.push(c("self_scattering", *k, &d.self_scattering.lag_time, fs));
+        }
+        out.push(c(
+            "non_gaussian",
+            nan,
+            &d.non_gaussian.lag_time,
+            &d.non_gaussian.alpha2,
+        ));
+        for ((t, e), p) in d
+            .van_hove
+            .lag_time
+            .iter()
+            .zip(&d.van_hove.r_edges)
+            .zip(&d.van_hove.density)
+        {
+            out.push(c("van_hove", *t, &centres(e), p));
+        }
+        let vc = &self.velocity_components;
+        out.push(c(
+            "velocity_x_density",
+            nan,
+            &centres(&vc.edges),
+            &vc.density_x,
+        ));
+        out.push(c(
+            "velocity_y_density",
+            nan,
+            &centres(&vc.edges),
+            &vc.density_y,
+        ));
+        out.push(c(
+            "structure_factor",
+            nan,
+            &st.structure_factor.k,
+            &st.structure_factor.s,
+        ));
+        out.push(c("g6", nan, &st.hexatic.r, &st.hexatic.g6));
+        let sizes: Vec<f64> = st.clusters.size.iter().map(|&s| s as f64).collect();
+        out.push(c(
+            "cluster_size_fraction",
+            st.clusters.distance,
+            &sizes,
+            &st.clusters.fraction,
+        ));
+        out.push(c(
+            "number_fluctuations",
+            nan,
+            &st.number_fluctuations.mean,
+            &st.number_fluctuations.std,
+        ));
+        out.push(c(
+            "velocity_correlation",
+            nan,
+            &st.velocity.r,
+            &st.velocity.cvv,
+        ));
+        out.push(c(
+            "free_time_density",
+            nan,
+            &centres(&self.collisions.time_edges),
+            &self.collisions.time_density,
+        ));
+        out
+    }
+
     /// The distance of each statistic between `self` and `other`.
     pub fn distance(&self, other: &TrackStats) -> StatsDistance {
         let relative = |a: f64, b: f64| {
@@ -408,6 +654,79 @@ impl TrackStats {
                 (Some(a), Some(b)) => Some(relative(a, b)),
                 _ => None,
             },
+            self_scattering_rms: {
+                let (a, b) = (
+                    &self.displacements.self_scattering,
+                    &other.displacements.self_scattering,
+                );
+                match (a.fs.first(), b.fs.first()) {
+                    (Some(fa), Some(fb)) if a.wavenumbers[0] == b.wavenumbers[0] => {
+                        rms_common(&a.lag_time, fa, &b.lag_time, fb, |x, y| Some(x - y))
+                    }
+                    _ => f64::NAN,
+                }
+            },
+            relaxation_time_relative: match (
+                self.displacements.self_scattering.relaxation_time.first(),
+                other.displacements.self_scattering.relaxation_time.first(),
+            ) {
+                (Some(Some(a)), Some(Some(b))) => Some(relative(*a, *b)),
+                _ => None,
+            },
+            non_gaussian_rms: rms_common(
+                &self.displacements.non_gaussian.lag_time,
+                &self.displacements.non_gaussian.alpha2,
+                &other.displacements.non_gaussian.lag_time,
+                &other.displacements.non_gaussian.alpha2,
+                |a, b| Some(a - b),
+            ),
+            kurtosis_difference: {
+                let k = |s: &TrackStats| {
+                    0.5 * (s.velocity_components.kurtosis[0] + s.velocity_components.kurtosis[1])
+                };
+                (k(self) - k(other)).abs()
+            },
+            structure_factor_rms: rms_common(
+                &self.structure.structure_factor.k,
+                &self.structure.structure_factor.s,
+                &other.structure.structure_factor.k,
+                &other.structure.structure_factor.s,
+                |a, b| Some(a - b),
+            ),
+            hexatic_difference: (self.structure.hexatic.global - other.structure.hexatic.global)
+                .abs(),
+            g6_rms: rms_common(
+                &self.structure.hexatic.r,
+                &self.structure.hexatic.g6,
+                &other.structure.hexatic.r,
+                &other.structure.hexatic.g6,
+                |a, b| Some(a - b),
+            ),
+            cluster_size_relative: relative(
+                self.structure.clusters.mean_size,
+                other.structure.clusters.mean_size,
+            ),
+            number_fluctuation_exponent_difference: match (
+                self.structure.number_fluctuations.exponent,
+                other.structure.number_fluctuations.exponent,
+            ) {
+                (Some(a), Some(b)) => Some((a - b).abs()),
+                _ => None,
+            },
+            velocity_correlation_rms: rms_common(
+                &self.structure.velocity.r,
+                &self.structure.velocity.cvv,
+                &other.structure.velocity.r,
+                &other.structure.velocity.cvv,
+                |a, b| Some(a - b),
+            ),
+            polar_order_difference: (self.structure.velocity.polar_order
+                - other.structure.velocity.polar_order)
+                .abs(),
+            free_time_relative: relative(
+                self.collisions.mean_free_time,
+                other.collisions.mean_free_time,
+            ),
         }
     }
 }

@@ -6,7 +6,7 @@
 //! drift of its frame; frames after a step without pairs keep the drift reached before it
 //! (trackpy's `subtract_drift` subtracts 0 at frames missing from its table, a jump back).
 
-use super::Tracks;
+use crate::Tracks;
 use std::collections::BTreeMap;
 
 /// The drift (x, y) [m] at each frame that has one, relative to the first frame.

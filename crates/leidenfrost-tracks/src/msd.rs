@@ -11,7 +11,7 @@
 //! `_msd_N` and `emsd`): emsd(m) = sum_i N_i(m) msd_i(m) / sum_i N_i(m), over the particles whose
 //! span reaches m.
 
-use super::Tracks;
+use crate::Tracks;
 use rustfft::{FftPlanner, num_complex::Complex};
 use serde::Serialize;
 

@@ -7,7 +7,7 @@
 //! reference particles n and the bin width, summed over frames. The region is a rectangle
 //! (trackpy's box: the data's bounding box, or a flat plate's square) or a disc (the dish).
 
-use super::Arena;
+use crate::Arena;
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -221,7 +221,7 @@ impl CellList {
 
 /// Calls `f(i, j, d)` for every ordered pair i != j closer than `cutoff` [m] (and apart), i
 /// increasing, then by the neighbour cells (x offset, then y offset from -1 to 1) and j.
-fn near_pairs(pts: &[(f64, f64)], cutoff: f64, mut f: impl FnMut(usize, usize, f64)) {
+pub(crate) fn near_pairs(pts: &[(f64, f64)], cutoff: f64, mut f: impl FnMut(usize, usize, f64)) {
     let grid = CellList::new(pts, cutoff);
     // A pair farther than the cutoff by more than round-off needs no hypot.
     let reach = cutoff * cutoff * (1.0 + 1e-12);
