@@ -83,17 +83,33 @@ def main():
 
     # S(k): the same k-bins (80 from 0 to k_max).
     sk_rust = pd.read_csv(os.path.join(tmp, "sk.csv"))
-    lattice = (2 * math.floor(k_max * 2 * half / (2 * math.pi)) + 1) ** 2
-    sampled = max(lattice, 10000)
+    m = math.floor(k_max * 2 * half / (2 * math.pi))
+    lattice = (2 * m + 1) * (m + 1)  # the crate's half lattice (its MAX_WAVEVECTORS bound)
+    sampled = 2 * lattice if lattice <= 25000 else 10000  # freud's default beyond
     ssf = freud.diffraction.StaticStructureFactorDirect(
         bins=80, k_max=k_max, k_min=1e-9 * k_max, num_sampled_k_points=sampled)
-    pbox = freud.box.Box.square(2 * half)  # S(k) is defined on the box's reciprocal lattice
+    # freud's direct S(k) takes 3-D boxes only: a slab thinner than 2 pi / k_max has no
+    # wavevector out of the plane below k_max, so its lattice is the square's.
+    pbox = freud.box.Box(2 * half, 2 * half, 0.9 * 2 * math.pi / k_max)
     t_sk = []
     for i, f in enumerate(pts3):
         t = time.perf_counter()
         ssf.compute((pbox, f), reset=(i == 0))
         t_sk.append(time.perf_counter() - t)
     sk_freud = np.asarray(ssf.S_k)
+    # An independent reference on the crate's own lattice (numpy's direct sum, first frame).
+    sk_numpy = None
+    if lattice <= 25000:
+        f = frames[0]
+        n_ = np.arange(-m, m + 1) * 2 * math.pi / (2 * half)
+        kx, ky = np.meshgrid(n_, n_)
+        kx, ky = kx.ravel(), ky.ravel()
+        kk = np.hypot(kx, ky)
+        sel = (kk > 0) & (kk < k_max)
+        rho = np.exp(-1j * (np.outer(kx[sel], f[:, 0]) + np.outer(ky[sel], f[:, 1]))).sum(axis=1)
+        s_ = np.abs(rho) ** 2 / len(f)
+        b = np.minimum((kk[sel] / (k_max / 80)).astype(int), 79)
+        sk_numpy = np.array([s_[b == i].mean() if (b == i).any() else np.nan for i in range(80)])
 
     # psi_6: six nearest neighbours, non-periodic.
     hexatic = freud.order.Hexatic(k=6)
@@ -114,8 +130,10 @@ def main():
     for i, f in enumerate(pts3):
         inside = np.all(np.abs(f[:, :2]) <= half - r_max, axis=1)
         t = time.perf_counter()
+        # The query points are a subset: exclude_ii would compare indices of two lists, so
+        # each sphere's pair with itself is left out by a least distance instead.
         rdf.compute((box, f), query_points=f[inside], reset=(i == 0),
-                    neighbors={"r_max": r_max, "exclude_ii": True})
+                    neighbors={"r_max": r_max, "r_min": 1e-9 * d})
         t_rdf.append(time.perf_counter() - t)
     gr_rust = pd.read_csv(os.path.join(tmp, "gr.csv"))
     # freud normalises by the density N / A of the points: the crate by (N - 1) / A.
@@ -126,11 +144,23 @@ def main():
     z = np.abs(gr_rust.g.values - g_freud) / sigma
     ok = counts > 100
 
+    if os.environ.get("FREUD_COMPARE_DEBUG"):
+        print(np.column_stack([sk_rust.k.values, sk_rust.s.values, np.asarray(ssf.bin_centers), sk_freud]))
+        print(np.column_stack([gr_rust.r.values, gr_rust.g.values, np.asarray(rdf.bin_centers), g_freud, counts]))
     med = lambda v: float(np.median(v))
     sk_ok = ~np.isnan(sk_rust.s.values) & ~np.isnan(sk_freud)
-    print(json.dumps({
+    extra = {}
+    if sk_numpy is not None:
+        # The crate's S(k) of the first frame alone, for the numpy reference.
+        first = subprocess.run([example, csv, repr(half), repr(d), tmp + "/first", "1", repr(k_max)],
+                               check=True, capture_output=True, text=True)
+        sk1 = pd.read_csv(os.path.join(tmp, "first", "sk.csv")).s.values
+        ok1 = ~np.isnan(sk1) & ~np.isnan(sk_numpy)
+        extra["sk_first_frame_max_relative_difference_to_numpy_direct_sum"] = float(
+            np.max(np.abs(sk1[ok1] / sk_numpy[ok1] - 1)))
+    print(json.dumps({**extra,
         "spheres": rust["spheres"], "frames": rust["frames"], "threads_rust": rust["threads"],
-        "k_max": k_max, "k_lattice_full": lattice <= 25000,
+        "k_max": k_max, "k_lattice_full": lattice <= 25000, "k_vectors_half_lattice": lattice,
         "seconds_per_frame": {
             "rust": rust["seconds_per_frame"],
             "rust_parallel_all_three": rust["parallel_seconds_per_frame_all_three"],

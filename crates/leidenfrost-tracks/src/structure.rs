@@ -156,14 +156,14 @@ pub fn bessel_j1(x: f64) -> f64 {
     } else {
         let z = 8.0 / ax;
         let y = z * z;
-        let xx = ax - 2.356194491;
+        let xx = ax - 0.75 * PI;
         let a = 1.0
             + y * (0.183105e-2
                 + y * (-0.3516396496e-4 + y * (0.2457520174e-5 + y * (-0.240337019e-6))));
         let b = 0.04687499995
             + y * (-0.2002690873e-3
                 + y * (0.8449199096e-5 + y * (-0.88228987e-6 + y * 0.105787412e-6)));
-        let r = (0.636619772 / ax).sqrt() * (xx.cos() * a - z * xx.sin() * b);
+        let r = (std::f64::consts::FRAC_2_PI / ax).sqrt() * (xx.cos() * a - z * xx.sin() * b);
         if x < 0.0 { -r } else { r }
     }
 }
