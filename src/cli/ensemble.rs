@@ -17,10 +17,10 @@
 
 use super::print;
 use super::shared::{CacheDirFlag, JsonFlag, YesFlag};
-use leidenfrost::analysis::tracks::StatsOptions;
 use leidenfrost::error::{Error, Result};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::table::CsvStream;
+use leidenfrost::tracks::StatsOptions;
 use leidenfrost::world::ensemble::{
     self, MEMBER_FILES, Manifest, Member, MemberState, Plan, PlanFile, PlanRecord, SUMMARY_COLUMNS,
     Shard, TRACK_COLUMNS, TrackColumns,

@@ -3,9 +3,9 @@
 //! this one; none of them uses another subcommand's module.
 
 use clap::Args;
-use leidenfrost::analysis::tracks::Arena;
 use leidenfrost::error::Result;
 use leidenfrost::output::camera::{Camera, DEFAULT_FPS, DEFAULT_SIZE};
+use leidenfrost::tracks::Arena;
 use leidenfrost::world::plate::{Plate, PlateShape};
 use leidenfrost::world::scene::Scene;
 use std::path::PathBuf;

@@ -6,8 +6,8 @@
 use crate::common;
 
 use crate::support::*;
-use leidenfrost::analysis::tracks::read::{Units, read_tracks};
-use leidenfrost::analysis::tracks::{Arena, StatsOptions};
+use leidenfrost::tracks::read::{Units, read_tracks};
+use leidenfrost::tracks::{Arena, StatsOptions};
 use leidenfrost::world::calibrate::{KickSearch, calibrate_kicks, simulated_stats};
 use leidenfrost::world::scene::{Kicks, parse_scene};
 use leidenfrost::world::sim::RunOptions;
