@@ -606,7 +606,78 @@ pub fn merge(a: MergeArgs) -> Result<()> {
         .map_err(|why| bad(format!("an ensemble directory with its plan.json ({why})")))?;
     let axes = &plan.axes;
     let planned = plan.scene_sha256.len();
-    let members = members_dir(&a.dir);
+    let (rows, versions) = read_members(&a.dir, &plan, &bad)?;
+    if versions.len() > 1 && !a.allow_mixed_versions {
+        return Err(bad(format!(
+            "members of one crate version (found {versions:?}; --allow-mixed-versions merges \
+             them anyway)"
+        )));
+    }
+    let merged: std::collections::BTreeSet<usize> = rows.iter().map(|(id, _)| *id).collect();
+    let missing: Vec<usize> = (0..planned).filter(|i| !merged.contains(i)).collect();
+    if !missing.is_empty() {
+        super::say::err!(
+            "warning: {} of {} members are not complete and not merged: {:?}",
+            missing.len(),
+            planned,
+            missing
+        );
+    }
+    // Per parameter point: mean and standard error over its members of every numeric column.
+    let numeric: Vec<String> = SUMMARY_COLUMNS
+        .iter()
+        .map(|s| s.to_string())
+        .chain(TRACK_COLUMNS.iter().map(|k| format!("tracks.{k}")))
+        .collect();
+    let point_axes: Vec<&String> = axes.iter().filter(|k| *k != "seed").collect();
+    let point_rows = point_rows(&rows, &point_axes, &numeric);
+    let member_rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
+    let member_header = member_header(axes);
+    let point_header = point_header(&point_axes, &numeric);
+    out.write(&table, |tmp| write_table(tmp, &member_header, &member_rows))?;
+    out.write(&points_table, |tmp| {
+        write_table(tmp, &point_header, &point_rows)
+    })?;
+    out.commit()?;
+    print(
+        a.json,
+        json!({
+            "members": member_rows.iter().map(row_json).collect::<Vec<_>>(),
+            "points": point_rows.iter().map(row_json).collect::<Vec<_>>(),
+            "missing": missing,
+            "table": table.display().to_string(),
+            "points_table": points_table.display().to_string(),
+        }),
+        || {
+            format!(
+                "merged {} of {} members ({} points) into {} and {}{}",
+                member_rows.len(),
+                planned,
+                point_rows.len(),
+                table.display(),
+                points_table.display(),
+                if missing.is_empty() {
+                    String::new()
+                } else {
+                    format!("; not complete: {missing:?}")
+                }
+            )
+        },
+    )?;
+    Ok(())
+}
+
+/// The rows of the complete members in the ensemble directory `dir` of `plan`, by id, and how
+/// many members each crate version ran; a member of another plan, a corrupt one or a stray entry
+/// of `members/` is refused (`bad` says why).
+fn read_members(
+    dir: &Path,
+    plan: &PlanRecord,
+    bad: &dyn Fn(String) -> Error,
+) -> Result<(Vec<(usize, Row)>, BTreeMap<String, usize>)> {
+    let axes = &plan.axes;
+    let planned = plan.scene_sha256.len();
+    let members = members_dir(dir);
     // Every entry of members/ must be one of the plan's members, a lock or a partial one.
     let mut found = BTreeMap::new();
     if let Ok(entries) = std::fs::read_dir(&members) {
@@ -663,44 +734,27 @@ pub fn merge(a: MergeArgs) -> Result<()> {
         row.extend(summary.columns);
         rows.push((id, row));
     }
-    if versions.len() > 1 && !a.allow_mixed_versions {
-        return Err(bad(format!(
-            "members of one crate version (found {versions:?}; --allow-mixed-versions merges \
-             them anyway)"
-        )));
-    }
-    let merged: std::collections::BTreeSet<usize> = rows.iter().map(|(id, _)| *id).collect();
-    let missing: Vec<usize> = (0..planned).filter(|i| !merged.contains(i)).collect();
-    if !missing.is_empty() {
-        super::say::err!(
-            "warning: {} of {} members are not complete and not merged: {:?}",
-            missing.len(),
-            planned,
-            missing
-        );
-    }
-    // Per parameter point: mean and standard error over its members of every numeric column.
-    let numeric: Vec<String> = SUMMARY_COLUMNS
-        .iter()
-        .map(|s| s.to_string())
-        .chain(TRACK_COLUMNS.iter().map(|k| format!("tracks.{k}")))
-        .collect();
-    let point_axes: Vec<&String> = axes.iter().filter(|k| *k != "seed").collect();
+    Ok((rows, versions))
+}
+
+/// Per parameter point of `rows`: its `point_axes` values, its members, and the mean and
+/// standard error over its members of every `numeric` column.
+fn point_rows(rows: &[(usize, Row)], point_axes: &[&String], numeric: &[String]) -> Vec<Row> {
     let mut points: BTreeMap<u64, Vec<&Row>> = BTreeMap::new();
-    for (_, r) in &rows {
+    for (_, r) in rows {
         let p = get(r, "point").as_u64().unwrap_or(0);
         points.entry(p).or_default().push(r);
     }
-    let point_rows: Vec<Row> = points
+    points
         .iter()
         .map(|(p, rs)| {
             let mut row = Row::new();
             row.push(("point".into(), json!(p)));
-            for k in &point_axes {
+            for k in point_axes {
                 row.push(((*k).clone(), get(rs[0], k).clone()));
             }
             row.push(("members".into(), json!(rs.len())));
-            for k in &numeric {
+            for k in numeric {
                 let v: Vec<f64> = rs.iter().filter_map(|r| get(r, k).as_f64()).collect();
                 let n = v.len() as f64;
                 let mean = (!v.is_empty()).then(|| v.iter().sum::<f64>() / n);
@@ -712,41 +766,7 @@ pub fn merge(a: MergeArgs) -> Result<()> {
             }
             row
         })
-        .collect();
-    let member_rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
-    let member_header = member_header(axes);
-    let point_header = point_header(&point_axes, &numeric);
-    out.write(&table, |tmp| write_table(tmp, &member_header, &member_rows))?;
-    out.write(&points_table, |tmp| {
-        write_table(tmp, &point_header, &point_rows)
-    })?;
-    out.commit()?;
-    print(
-        a.json,
-        json!({
-            "members": member_rows.iter().map(row_json).collect::<Vec<_>>(),
-            "points": point_rows.iter().map(row_json).collect::<Vec<_>>(),
-            "missing": missing,
-            "table": table.display().to_string(),
-            "points_table": points_table.display().to_string(),
-        }),
-        || {
-            format!(
-                "merged {} of {} members ({} points) into {} and {}{}",
-                member_rows.len(),
-                planned,
-                point_rows.len(),
-                table.display(),
-                points_table.display(),
-                if missing.is_empty() {
-                    String::new()
-                } else {
-                    format!("; not complete: {missing:?}")
-                }
-            )
-        },
-    )?;
-    Ok(())
+        .collect()
 }
 
 /// One table row: column names and values, in column order.
