@@ -674,7 +674,7 @@ fn read_members(
     dir: &Path,
     plan: &PlanRecord,
     bad: &dyn Fn(String) -> Error,
-) -> Result<(Vec<(usize, Row)>, BTreeMap<String, usize>)> {
+) -> Result<MemberRows> {
     let axes = &plan.axes;
     let planned = plan.scene_sha256.len();
     let members = members_dir(dir);
@@ -768,6 +768,9 @@ fn point_rows(rows: &[(usize, Row)], point_axes: &[&String], numeric: &[String])
         })
         .collect()
 }
+
+/// The complete members' rows, by id, and how many members each crate version ran.
+type MemberRows = (Vec<(usize, Row)>, BTreeMap<String, usize>);
 
 /// One table row: column names and values, in column order.
 type Row = Vec<(String, Value)>;
