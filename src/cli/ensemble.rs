@@ -258,64 +258,7 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         cache_dir: Some(cache_dir),
     };
     let started = Instant::now();
-    let mut report = Report::default();
-    // Members another process holds: left to it, then waited for.
-    let mut busy = Vec::new();
-    for (m, s) in mine.iter().zip(&statuses) {
-        if interrupt.load(Ordering::SeqCst) {
-            report.interrupted = true;
-            break;
-        }
-        if matches!(s, MemberState::Complete(_)) {
-            report.skipped.push(m.id);
-            continue;
-        }
-        match lock_member(&members, m.id)? {
-            Lock::Held(lock) => run_locked(&a.out, m, lock, &opts, &mut report)?,
-            Lock::Busy(holder) => {
-                super::say::err!(
-                    "member {} is being run by another process ({}); left to it",
-                    m.id,
-                    if holder.is_empty() {
-                        "process id not known yet".to_string()
-                    } else {
-                        format!("process {holder}")
-                    }
-                );
-                busy.push(*m);
-            }
-        }
-        if report.interrupted {
-            break;
-        }
-    }
-    // Wait for the members other processes are running: once one is let go, it is complete
-    // (or, if that process died or was stopped, run here).
-    if !busy.is_empty() && !report.interrupted {
-        super::say::err!(
-            "waiting for {} members run by other processes: {:?}",
-            busy.len(),
-            busy.iter().map(|m| m.id).collect::<Vec<_>>()
-        );
-    }
-    for m in busy {
-        if report.interrupted {
-            break;
-        }
-        loop {
-            if interrupt.load(Ordering::SeqCst) {
-                report.interrupted = true;
-                break;
-            }
-            match lock_member(&members, m.id)? {
-                Lock::Held(lock) => {
-                    run_locked(&a.out, m, lock, &opts, &mut report)?;
-                    break;
-                }
-                Lock::Busy(_) => std::thread::sleep(Duration::from_millis(100)),
-            }
-        }
-    }
+    let report = run_members(&a.out, &members, &mine, &statuses, &opts, &interrupt)?;
     let wall = started.elapsed().as_secs_f64();
     let done: std::collections::BTreeSet<usize> = report
         .ran
@@ -381,6 +324,79 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         },
     )?;
     Ok(())
+}
+
+/// Runs the members `mine` (their states `statuses`) of the ensemble directory `out` (its
+/// `members` directory) that are not complete, each under its lock; those another process holds
+/// are left to it and waited for (then run here if it let them go incomplete). Stops at a
+/// signal (`interrupt`).
+fn run_members(
+    out: &Path,
+    members: &Path,
+    mine: &[&Member],
+    statuses: &[MemberState],
+    opts: &RunOptions,
+    interrupt: &std::sync::atomic::AtomicBool,
+) -> Result<Report> {
+    let mut report = Report::default();
+    // Members another process holds: left to it, then waited for.
+    let mut busy = Vec::new();
+    for (m, s) in mine.iter().zip(statuses) {
+        if interrupt.load(Ordering::SeqCst) {
+            report.interrupted = true;
+            break;
+        }
+        if matches!(s, MemberState::Complete(_)) {
+            report.skipped.push(m.id);
+            continue;
+        }
+        match lock_member(members, m.id)? {
+            Lock::Held(lock) => run_locked(out, m, lock, opts, &mut report)?,
+            Lock::Busy(holder) => {
+                super::say::err!(
+                    "member {} is being run by another process ({}); left to it",
+                    m.id,
+                    if holder.is_empty() {
+                        "process id not known yet".to_string()
+                    } else {
+                        format!("process {holder}")
+                    }
+                );
+                busy.push(*m);
+            }
+        }
+        if report.interrupted {
+            break;
+        }
+    }
+    // Wait for the members other processes are running: once one is let go, it is complete
+    // (or, if that process died or was stopped, run here).
+    if !busy.is_empty() && !report.interrupted {
+        super::say::err!(
+            "waiting for {} members run by other processes: {:?}",
+            busy.len(),
+            busy.iter().map(|m| m.id).collect::<Vec<_>>()
+        );
+    }
+    for m in busy {
+        if report.interrupted {
+            break;
+        }
+        loop {
+            if interrupt.load(Ordering::SeqCst) {
+                report.interrupted = true;
+                break;
+            }
+            match lock_member(members, m.id)? {
+                Lock::Held(lock) => {
+                    run_locked(out, m, lock, opts, &mut report)?;
+                    break;
+                }
+                Lock::Busy(_) => std::thread::sleep(Duration::from_millis(100)),
+            }
+        }
+    }
+    Ok(report)
 }
 
 /// Refuses a member of another plan or a corrupt one (bad input: the directory is not this
