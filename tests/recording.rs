@@ -257,3 +257,84 @@ fn trail_at_t_holds_the_positions_of_the_last_0_42_s_only() {
     assert_eq!(file.trail_at("top/tracks", 1.0).len(), 42);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Writes an H.264 MP4 of `frames` frames of 64 x 48 px at `fps`: a bright square moving right.
+#[cfg(feature = "h264")]
+fn write_mp4(path: &Path, frames: u64, fps: f64) {
+    use leidenfrost::output::camera::Camera;
+    use leidenfrost::output::video::{ImageSink, Mp4Writer};
+    let camera = Camera {
+        fps,
+        width: 64,
+        height: 48,
+        metres_per_pixel: 1e-3,
+    };
+    let mut mp4 = Mp4Writer::create(path, &camera, frames).expect("mp4 created");
+    for k in 0..frames as usize {
+        let mut grey = vec![16u8; 64 * 48];
+        for row in 20..28 {
+            for col in (k % 50)..(k % 50 + 8) {
+                grey[row * 64 + col] = 235;
+            }
+        }
+        mp4.frame(&grey).expect("frame encoded");
+    }
+    mp4.finish().expect("mp4 finished");
+}
+
+#[cfg(feature = "h264")]
+#[test]
+fn a_filmed_video_is_one_frame_reference_per_frame_on_the_run_timeline() {
+    use leidenfrost::output::recording::video::{FILM, Filming};
+    let dir = temp_dir("film");
+    let (mp4, path) = (dir.join("filmed.mp4"), dir.join("run.rrd"));
+    let (frames, fps, offset) = (37u64, 25.0, 0.3);
+    write_mp4(&mp4, frames, fps);
+    let mut rec = Recorder::create(&path, &flat_plate(), &RADII, 0.42).expect("recorder created");
+    let filming = Filming {
+        metres_per_pixel: 1e-3,
+        origin_px: (31.5, 23.5),
+        offset,
+    };
+    let logged = rec
+        .filmed_video("--video", &mp4, &filming)
+        .expect("video logged");
+    assert_eq!(logged.frames as u64, frames);
+    for k in 0..10 {
+        let t = k as f64 / fps;
+        rec.frame(t, &[[0.0, 0.0, 0.01]; 3]).expect("frame");
+    }
+    rec.finish().expect("recording finished");
+    verify(&path);
+    let file = RecordingFile::read(&path).expect("decoded");
+    let refs = file.video_frames(FILM);
+    assert_eq!(
+        refs.len() as u64,
+        frames,
+        "one frame reference per video frame"
+    );
+    for (k, (sim_time, stamp)) in refs.iter().enumerate() {
+        let video_time = k as f64 / fps;
+        assert!(
+            (*stamp as f64 * 1e-9 - video_time).abs() < 1e-6,
+            "frame {k}: the MP4's timestamp {stamp} ns, not {video_time} s"
+        );
+        assert!(
+            (sim_time - (video_time + offset)).abs() < 1e-6,
+            "frame {k} at sim_time {sim_time}, not {}",
+            video_time + offset
+        );
+    }
+    // Not an MP4: a clear error naming the flag, and no recording left behind.
+    let bogus = dir.join("bogus.mp4");
+    std::fs::write(&bogus, b"not a video").unwrap();
+    let target = dir.join("bad.rrd");
+    let mut rec = Recorder::create(&target, &flat_plate(), &RADII, 0.42).expect("created");
+    let err = rec
+        .filmed_video("--video", &bogus, &filming)
+        .expect_err("a file that is no MP4 is refused");
+    assert!(err.to_string().contains("--video"), "{err}");
+    drop(rec);
+    assert!(!target.exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -365,8 +365,10 @@ drop_height = [0.01, 0.04]
         fps: 60.0,
         fraction_range: [0.05, 0.8],
         retention_range: [0.0, 0.95],
+        view: None,
     };
     let fit = calibrate_kicks(&scene, &video, &search, &opts, &stats).unwrap();
+    eprintln!("goodness {:#?}", fit.goodness);
     let rel = |a: f64, b: f64| (a / b - 1.0).abs();
     assert!(
         rel(fit.fraction, truth.fraction) < 0.1 && rel(fit.retention, truth.retention) < 0.1,

@@ -49,6 +49,19 @@ pub struct RunArgs {
     /// pixels of the camera flags, whose frame rate is the video's), on the same time axis.
     #[arg(long, requires = "rrd")]
     video_tracks: Option<PathBuf>,
+    /// A filmed video (MP4) to show under the tracks in the recording's top-down view, its
+    /// pixels placed on the plate by the camera flags (--metres-per-pixel; the plate's centre
+    /// at the image centre of --width x --height).
+    #[arg(long, requires = "rrd")]
+    video: Option<PathBuf>,
+    /// Simulated time at which the video's first frame (its time zero) is shown [s].
+    #[arg(
+        long,
+        requires = "video",
+        allow_hyphen_values = true,
+        default_value_t = 0.0
+    )]
+    video_offset: f64,
     /// Write the impacts (t, id, v_in, v_out, energy_change, contact_time, mass) as CSV.
     #[arg(long)]
     impacts: Option<PathBuf>,
@@ -133,11 +146,11 @@ pub fn cache_dir(given: Option<&std::path::Path>) -> Result<PathBuf> {
 
 pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     let sc = scene::load_scene(&a.scene)?;
-    if a.tracks_format == TracksFormat::Native && a.video_tracks.is_none() {
+    if a.tracks_format == TracksFormat::Native && a.video_tracks.is_none() && a.video.is_none() {
         super::refuse_given(
             m,
             &["fps", "width", "height", "metres_per_pixel"],
-            "they set the camera of --tracks-format trackpy and --video-tracks",
+            "they set the camera of --tracks-format trackpy, --video-tracks and --video",
         )?;
     }
     let camera = a.camera.camera(&sc.plate)?;
@@ -188,8 +201,11 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         ),
         a.yes,
     )?;
-    let mut out =
-        Outputs::with_inputs(std::iter::once(a.scene.as_path()).chain(a.video_tracks.as_deref()));
+    let mut out = Outputs::with_inputs(
+        std::iter::once(a.scene.as_path())
+            .chain(a.video_tracks.as_deref())
+            .chain(a.video.as_deref()),
+    );
     for (flag, key, p) in [
         ("--rrd", "output.rrd", &rrd),
         ("--tracks", "output.tracks", &tracks_path),
@@ -227,12 +243,21 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         ),
         None => None,
     };
+    let mut film = None;
     let mut recorder = match &rrd {
         Some(path) => {
             let radii = vec![sc.sphere.radius(); n];
             let mut rec = Recorder::staged(&mut out, path, &sc.plate, &radii, TRAIL_SECONDS)?;
             if let Some(v) = &video {
                 rec.video_tracks(v)?;
+            }
+            if let Some(p) = &a.video {
+                let filming = recording::video::Filming {
+                    metres_per_pixel: camera.metres_per_pixel,
+                    origin_px: camera.origin_px(),
+                    offset: a.video_offset,
+                };
+                film = Some(rec.filmed_video("--video", p, &filming)?);
             }
             Some(rec)
         }
@@ -339,35 +364,35 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         })?;
     }
     out.commit()?;
-    print(
-        a.json,
-        serde_json::to_value(&s).expect("summary serialises"),
-        || {
-            format!(
-                "{} spheres, {:.3} s simulated{} in {:.2} s wall ({:.2}x real time), fidelity {:?} \
+    let mut value = serde_json::to_value(&s).expect("summary serialises");
+    if let Some(f) = &film {
+        value["video"] = serde_json::to_value(f).expect("film serialises");
+    }
+    print(a.json, value, || {
+        format!(
+            "{} spheres, {:.3} s simulated{} in {:.2} s wall ({:.2}x real time), fidelity {:?} \
              (chain/map/restitution spheres: {:?})\n{} impacts, mean bounce height {:.4} m, \
              horizontal speed mean {:.3} m/s, max {:.3} m/s; {} at rest, {} lost{}",
-                s.spheres,
-                s.duration,
-                if s.interrupted { " (interrupted)" } else { "" },
-                s.wall_seconds,
-                s.realtime_factor,
-                s.fidelity,
-                s.levels,
-                s.impacts,
-                s.mean_bounce_height,
-                s.mean_horizontal_speed,
-                s.max_horizontal_speed,
-                s.resting,
-                s.lost,
-                if sc.ageing.is_some() {
-                    format!(", {} fractured, {} boiled away", s.fractured, s.boiled_away)
-                } else {
-                    String::new()
-                }
-            )
-        },
-    )?;
+            s.spheres,
+            s.duration,
+            if s.interrupted { " (interrupted)" } else { "" },
+            s.wall_seconds,
+            s.realtime_factor,
+            s.fidelity,
+            s.levels,
+            s.impacts,
+            s.mean_bounce_height,
+            s.mean_horizontal_speed,
+            s.max_horizontal_speed,
+            s.resting,
+            s.lost,
+            if sc.ageing.is_some() {
+                format!(", {} fractured, {} boiled away", s.fractured, s.boiled_away)
+            } else {
+                String::new()
+            }
+        )
+    })?;
     Ok(())
 }
 

@@ -5,7 +5,7 @@ use super::{names, print};
 use clap::Args;
 use leidenfrost::analysis::tracks::read::{Format, Units, read_tracks};
 use leidenfrost::analysis::tracks::{Arena, StatsOptions, TrackStats, Tracks};
-use leidenfrost::error::{Result, check_range};
+use leidenfrost::error::{Result, check_count, check_range};
 use leidenfrost::material::Sphere;
 use leidenfrost::output::camera::{Camera, DEFAULT_FPS, DEFAULT_SIZE, FrameSampler, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
@@ -452,6 +452,17 @@ pub struct CalibrateKicksArgs {
     /// Frames per second of the video.
     #[arg(long)]
     fps: Option<f64>,
+    /// Width of the video [px]: with --height and --metres-per-pixel, the camera's field of
+    /// view, through which the simulated spheres are seen too (left out: the whole plate).
+    #[arg(long, requires_all = ["height", "metres_per_pixel"])]
+    width: Option<u32>,
+    /// Height of the video [px] (with --width).
+    #[arg(long, requires = "width")]
+    height: Option<u32>,
+    /// The pixel (column,row) that films the plate's centre (default: the image centre with
+    /// --width and --height, as `render` puts it; else 0,0).
+    #[arg(long, allow_hyphen_values = true)]
+    origin_px: Option<Pair>,
     /// The scene to fit the kicks of (default: the bundled fig1a.toml, run at map detail; a
     /// scene given here runs at its own fidelity unless --fidelity says otherwise).
     #[arg(long)]
@@ -508,13 +519,26 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
             s
         }
     };
+    let origin_px = match (a.origin_px, a.width.zip(a.height)) {
+        (Some(p), _) => (p.0, p.1),
+        (None, Some((w, h))) => (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)),
+        (None, None) => (0.0, 0.0),
+    };
     let units = Units {
         metres_per_pixel: a.metres_per_pixel,
         fps: a.fps,
-        origin_px: (0.0, 0.0),
+        origin_px,
     };
     // Every flag is checked before the video's tracks are read.
     units.validate()?;
+    let view = match (a.width.zip(a.height), a.metres_per_pixel) {
+        (Some((w, h)), Some(m)) => {
+            check_count("--width", w as u64, 1, 1 << 20)?;
+            check_count("--height", h as u64, 1, 1 << 20)?;
+            Some(calibrate::View::of_camera(w, h, m, origin_px))
+        }
+        _ => None,
+    };
     let (mut stats, _) = stats_setup(None, Some(sc.sphere.diameter), a.max_lag)?;
     let mut search = KickSearch {
         fraction_range: [a.fraction_range.0, a.fraction_range.1],
@@ -525,6 +549,7 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         seed: a.seed,
         repeats: a.repeats,
         fps: KickSearch::default().fps,
+        view,
     };
     search.validate()?;
     let cache_dir = super::run::cache_dir(a.cache_dir.as_deref())?;
@@ -563,19 +588,25 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         duration: None,
     };
     let fit = calibrate::calibrate_kicks(&sc, &video, &search, &opts, &stats)?;
+    if let Some(w) = &fit.goodness.warning {
+        super::say::err!("warning: {w}");
+    }
     let value = json!({
         "video_tracks": name,
         "fit": fit,
         "wall_seconds": start.elapsed().as_secs_f64(),
     });
     print(a.json, value, || {
+        let g = &fit.goodness;
         format!(
             "kicks.fraction = {:.4} +- {:.4}, kicks.retention = {:.4} +- {:.4} (objective {:.4}: \
-             speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}; persistence {}) after {} runs",
+             speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}; persistence {}) after {} runs\n\
+             goodness ({} seeds of {:.1} s{}): the video's distance / the seed-to-seed scatter: \
+             objective {:.2}x, speed KS {:.2}x, ln-MSD {:.2}x, VACF {:.2}x, g(r) {:.2}x: {}",
             fit.fraction,
-            fit.fraction_std,
+            fit.fraction_uncertainty,
             fit.retention,
-            fit.retention_std,
+            fit.retention_uncertainty,
             fit.objective,
             fit.distance.speed_ks,
             fit.distance.msd_log_rms,
@@ -583,7 +614,24 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
             fit.distance
                 .persistence_time_relative
                 .map_or("-".into(), |p| format!("{:.1} % apart", 100.0 * p)),
-            fit.evaluations
+            fit.evaluations,
+            g.seeds,
+            g.duration,
+            if fit.view.is_some() {
+                ", through the video's view"
+            } else {
+                ", whole plate"
+            },
+            g.objective.ratio,
+            g.speed_ks.ratio,
+            g.msd_log_rms.ratio,
+            g.vacf_rms.ratio,
+            g.pair_correlation_rms.ratio,
+            if g.matches {
+                "matches"
+            } else {
+                "DOES NOT MATCH (see the warning)"
+            }
         )
     })?;
     Ok(())

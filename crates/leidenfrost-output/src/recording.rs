@@ -51,6 +51,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 pub mod inspect;
+pub mod video;
 
 /// Name of the recording's timeline [s].
 pub const TIMELINE: &str = "sim_time";

@@ -16,6 +16,9 @@ pub const AVAILABLE: bool = false;
 pub const ABSENT: &str = "a build with rerun recordings: this one was built without the \
     `recording` feature (rebuild with default features, e.g. `cargo install --path .`)";
 
+#[path = "recording/video.rs"]
+pub mod video;
+
 /// A recorder that cannot exist in this build (its one field is uninhabited).
 #[derive(Debug)]
 pub struct Recorder {
@@ -49,6 +52,16 @@ impl Recorder {
         &mut self,
         _tracks: &leidenfrost_model::analysis::tracks::Tracks,
     ) -> Result<()> {
+        match self.never {}
+    }
+
+    /// Unreachable: no recorder exists.
+    pub fn filmed_video(
+        &mut self,
+        _flag: &str,
+        _path: &Path,
+        _filming: &video::Filming,
+    ) -> Result<video::FilmLogged> {
         match self.never {}
     }
 

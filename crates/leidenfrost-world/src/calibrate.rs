@@ -15,11 +15,30 @@
 //! smooth in the parameters), samples the tracks at the video's frame rate, and compares their
 //! statistics with the video's. A grid over the parameter ranges finds the basin and a
 //! Nelder-Mead search refines it, with the main seed and again with each further seed; the
-//! answer is the mean of these fits and its uncertainty their standard deviation.
+//! answer is the mean of these fits.
+//!
+//! Uncertainty: the fits' spread over the simulation's seeds measures how far one realisation of
+//! the scene moves the answer; the video is one more realisation, of its own length, so the
+//! uncertainty of the mean of M fits is spread x sqrt(T_eval / T_video + 1 / M), with T_eval the
+//! evaluations' simulated time and T_video the video's.
+//!
+//! Through the video's camera ([`View`]): a camera that films part of the plate sees each sphere
+//! only while it is in the field of view, so its tracks have gaps and its statistics select the
+//! motion there (fewer wall contacts, spheres crossing the view fast are seen briefly). With a
+//! view, the simulated spheres are sampled through the same rectangle at the same frame rate
+//! (a sphere leaving the view leaves a gap in its track, as in the video's), so the selection
+//! is the same on both sides and cancels from the comparison.
+//!
+//! Goodness of fit: if the model can match the video, the video is just another realisation of
+//! the fitted scene, and its distances from simulations at the answer are as large as the
+//! distances between two simulations at the answer with different seeds. [`Goodness`] runs the
+//! answer with M seeds for the video's length through the same view and compares the mean
+//! distance video-simulation with the mean distance simulation-simulation, statistic by
+//! statistic; a ratio above [`MISMATCH_RATIO`] is reported as a mismatch.
 
 use crate::scene::{Kicks, Scene};
 use crate::sim::{RunOptions, TrackSampler, run};
-use leidenfrost_model::analysis::tracks::{StatsDistance, StatsOptions, TrackStats};
+use leidenfrost_model::analysis::tracks::{StatsDistance, StatsOptions, TrackStats, Tracks};
 use leidenfrost_model::error::{Error, Result, check_count, check_range};
 use serde::Serialize;
 
@@ -42,6 +61,90 @@ pub struct KickSearch {
     pub repeats: usize,
     /// Frames per second the simulated tracks are sampled at (the video's).
     pub fps: f64,
+    /// The video's field of view on the plate; `None`: the whole plate is seen.
+    pub view: Option<View>,
+}
+
+/// A top-down camera's field of view on the plate: the rectangle its pixels cover [m] (plate
+/// coordinates, the plate's centre at 0, y up).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct View {
+    /// Plate x of the view's left and right edges [m].
+    pub x: [f64; 2],
+    /// Plate y of the view's bottom and top edges [m].
+    pub y: [f64; 2],
+}
+
+impl View {
+    /// The view of a camera of `width` x `height` pixels of `metres_per_pixel` [m] whose pixel
+    /// (column `origin_px.0`, row `origin_px.1`) films the plate's centre; pixels centred at
+    /// whole coordinates, rows down (trackpy's convention), so the image covers columns
+    /// -1/2 to width - 1/2.
+    pub fn of_camera(
+        width: u32,
+        height: u32,
+        metres_per_pixel: f64,
+        origin_px: (f64, f64),
+    ) -> View {
+        let (cx, cy) = origin_px;
+        let m = metres_per_pixel;
+        View {
+            x: [(-0.5 - cx) * m, (width as f64 - 0.5 - cx) * m],
+            y: [(cy - height as f64 + 0.5) * m, (cy + 0.5) * m],
+        }
+    }
+
+    /// Whether the view holds the plate point (x, y) [m] (its edges included).
+    pub fn sees(&self, x: f64, y: f64) -> bool {
+        x >= self.x[0] && x <= self.x[1] && y >= self.y[0] && y <= self.y[1]
+    }
+
+    /// Checks the rectangle: finite edges, each pair increasing.
+    pub fn validate(&self) -> Result<()> {
+        check_range("view x", self.x[0], -1e6, 1e6)?;
+        check_range("view x", self.x[1], self.x[0], 1e6)?;
+        check_range("view y", self.y[0], -1e6, 1e6)?;
+        check_range("view y", self.y[1], self.y[0], 1e6)
+    }
+
+    /// `tracks` as this camera sees them: each sphere's samples inside the view, its id kept
+    /// across the gaps while it is out of view (as `render --truth` writes them), spheres never
+    /// seen left out.
+    pub fn observe(&self, tracks: Tracks) -> Tracks {
+        let seen = tracks
+            .tracks
+            .into_iter()
+            .map(|mut t| {
+                let keep: Vec<bool> =
+                    t.x.iter()
+                        .zip(&t.y)
+                        .map(|(&x, &y)| self.sees(x, y))
+                        .collect();
+                let pick = |v: Vec<f64>| -> Vec<f64> {
+                    v.into_iter()
+                        .zip(&keep)
+                        .filter(|(_, k)| **k)
+                        .map(|(v, _)| v)
+                        .collect()
+                };
+                t.frames = t
+                    .frames
+                    .into_iter()
+                    .zip(&keep)
+                    .filter(|(_, k)| **k)
+                    .map(|(f, _)| f)
+                    .collect();
+                t.x = pick(t.x);
+                t.y = pick(t.y);
+                t
+            })
+            .filter(|t| !t.frames.is_empty())
+            .collect();
+        Tracks {
+            frame_interval: tracks.frame_interval,
+            tracks: seen,
+        }
+    }
 }
 
 impl Default for KickSearch {
@@ -55,6 +158,7 @@ impl Default for KickSearch {
             seed: 1,
             repeats: 3,
             fps: 125.0,
+            view: None,
         }
     }
 }
@@ -62,10 +166,11 @@ impl Default for KickSearch {
 impl KickSearch {
     /// Evaluations (runs of the scene) the search makes, about: the grid's, each fit's three
     /// starting vertices and one and a half per Nelder-Mead iteration (one to four each; the
-    /// search stops early once the simplex has shrunk), and the answer's.
+    /// search stops early once the simplex has shrunk), the answer's, and the goodness's runs
+    /// of the answer (at least three seeds, each as long as the video).
     pub fn evaluations(&self) -> usize {
         let per_fit = 3 + (3 * self.iterations).div_ceil(2);
-        self.grid * self.grid + (self.repeats + 1) * per_fit + 1
+        self.grid * self.grid + (self.repeats + 1) * per_fit + 1 + (self.repeats + 1).max(3)
     }
 }
 
@@ -91,6 +196,15 @@ pub struct KickFit {
     pub fraction_std: f64,
     /// Standard deviation of the retention over the fits [-].
     pub retention_std: f64,
+    /// Uncertainty of the fraction: `fraction_std` x sqrt(T_eval / T_video + 1 / fits), the
+    /// video's own realisation included (module documentation) [-].
+    pub fraction_uncertainty: f64,
+    /// Uncertainty of the retention, likewise [-].
+    pub retention_uncertainty: f64,
+    /// The field of view the simulated spheres were seen through; `None`: the whole plate.
+    pub view: Option<View>,
+    /// How well the answer matches the video, against the seed-to-seed scatter.
+    pub goodness: Goodness,
     /// Each seed's best values, (fraction, retention), the main seed first.
     pub fits: Vec<[f64; 2]>,
     /// Objective at the answer, with the main seed [-].
@@ -122,6 +236,129 @@ impl KickSearch {
     }
 }
 
+/// Ratio of the mean distance video-simulation to the mean distance simulation-simulation
+/// above which a statistic is reported as not matched. Under a model that matches, the ratio
+/// scatters about 1 (the video is one more realisation); 2 leaves room for that scatter with
+/// a handful of seeds while a model off by a seed-to-seed scatter or more is caught.
+pub const MISMATCH_RATIO: f64 = 2.0;
+
+/// One statistic's distance at the answer: from the video, and between seeds.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Scatter {
+    /// Mean distance of the video from the simulations at the answer [-].
+    pub video: f64,
+    /// Mean distance between two simulations at the answer with different seeds [-].
+    pub seed_to_seed: f64,
+    /// Largest distance between two such simulations [-].
+    pub seed_to_seed_max: f64,
+    /// `video` / `seed_to_seed` [-].
+    pub ratio: f64,
+}
+
+/// The goodness of a kick fit (module documentation).
+#[derive(Debug, Clone, Serialize)]
+pub struct Goodness {
+    /// Seeds run at the answer [-].
+    pub seeds: usize,
+    /// Simulated time of each, the video's [s].
+    pub duration: f64,
+    /// The objective (KS + ln-MSD RMS + VACF RMS).
+    pub objective: Scatter,
+    /// KS distance of the speeds.
+    pub speed_ks: Scatter,
+    /// RMS difference of ln MSD.
+    pub msd_log_rms: Scatter,
+    /// RMS difference of the normalised VACF.
+    pub vacf_rms: Scatter,
+    /// RMS difference of g(r) (not in the objective).
+    pub pair_correlation_rms: Scatter,
+    /// Whether every ratio is at most [`MISMATCH_RATIO`].
+    pub matches: bool,
+    /// What does not match, when something does not; `None` when everything does.
+    pub warning: Option<String>,
+}
+
+/// The parts of a distance that [`Goodness`] compares, in its order.
+fn parts(d: &StatsDistance) -> [f64; 5] {
+    [
+        d.speed_ks + d.msd_log_rms + d.vacf_rms,
+        d.speed_ks,
+        d.msd_log_rms,
+        d.vacf_rms,
+        d.pair_correlation_rms,
+    ]
+}
+
+impl Goodness {
+    /// From the video's distances to each seed's simulation and the simulations' statistics.
+    fn of(video: &[StatsDistance], sims: &[TrackStats], duration: f64) -> Goodness {
+        let mut pairs = Vec::new();
+        for i in 0..sims.len() {
+            for j in i + 1..sims.len() {
+                pairs.push(parts(&sims[i].distance(&sims[j])));
+            }
+        }
+        let video: Vec<[f64; 5]> = video.iter().map(parts).collect();
+        let mean = |rows: &[[f64; 5]], k: usize| {
+            rows.iter().map(|r| r[k]).sum::<f64>() / rows.len().max(1) as f64
+        };
+        let scatter = |k: usize| {
+            let (v, s) = (mean(&video, k), mean(&pairs, k));
+            Scatter {
+                video: v,
+                seed_to_seed: s,
+                seed_to_seed_max: pairs.iter().map(|r| r[k]).fold(0.0, f64::max),
+                ratio: if s > 0.0 {
+                    v / s
+                } else if v > 0.0 {
+                    f64::INFINITY
+                } else {
+                    1.0
+                },
+            }
+        };
+        let names = [
+            "the objective",
+            "speed KS",
+            "ln-MSD RMS",
+            "VACF RMS",
+            "g(r) RMS",
+        ];
+        let all: Vec<Scatter> = (0..5).map(scatter).collect();
+        let off: Vec<String> = names
+            .iter()
+            .zip(&all)
+            .filter(|(_, s)| !(s.ratio <= MISMATCH_RATIO))
+            .map(|(n, s)| {
+                format!(
+                    "{n} {:.3} against {:.3} between seeds ({:.1}x)",
+                    s.video, s.seed_to_seed, s.ratio
+                )
+            })
+            .collect();
+        let warning = (!off.is_empty()).then(|| {
+            format!(
+                "the model does not match the video at the answer: {} (more than {MISMATCH_RATIO}x \
+                 the seed-to-seed scatter of {} runs of {duration:.1} s): the kicks found are the \
+                 nearest the model gets, not a match",
+                off.join(", "),
+                sims.len()
+            )
+        });
+        Goodness {
+            seeds: sims.len(),
+            duration,
+            objective: all[0],
+            speed_ks: all[1],
+            msd_log_rms: all[2],
+            vacf_rms: all[3],
+            pair_correlation_rms: all[4],
+            matches: off.is_empty(),
+            warning,
+        }
+    }
+}
+
 /// The statistics of `scene` run for `duration` [s] with `kicks` and `seed`, sampled at `fps`.
 pub fn simulated_stats(
     scene: &Scene,
@@ -131,6 +368,21 @@ pub fn simulated_stats(
     seed: u64,
     duration: f64,
     fps: f64,
+) -> Result<TrackStats> {
+    observed_stats(scene, opts, stats, kicks, seed, duration, fps, None)
+}
+
+/// As [`simulated_stats`], the spheres seen through `view` (the whole plate if `None`).
+#[allow(clippy::too_many_arguments)]
+pub fn observed_stats(
+    scene: &Scene,
+    opts: &RunOptions,
+    stats: &StatsOptions,
+    kicks: Kicks,
+    seed: u64,
+    duration: f64,
+    fps: f64,
+    view: Option<&View>,
 ) -> Result<TrackStats> {
     let mut sc = scene.clone();
     sc.kicks = kicks;
@@ -142,7 +394,12 @@ pub fn simulated_stats(
         ..opts.clone()
     };
     run(&sc, &opts, &mut sampler)?;
-    sampler.into_tracks().stats(stats, "the simulated tracks")
+    let tracks = sampler.into_tracks();
+    let tracks = match view {
+        Some(v) => v.observe(tracks),
+        None => tracks,
+    };
+    tracks.stats(stats, "the simulated tracks")
 }
 
 /// Fits the kicks of `scene` to the `video` statistics (see the module's documentation).
@@ -157,6 +414,9 @@ pub fn calibrate_kicks(
     let [r0, r1] = search.retention_range;
     search.validate()?;
     check_range("fps", search.fps, 1e-3, 1e5)?;
+    if let Some(v) = &search.view {
+        v.validate()?;
+    }
     if !scene.plate.hot {
         return Err(Error::invalid(
             "scene plate.hot",
@@ -172,7 +432,16 @@ pub fn calibrate_kicks(
             fraction: f,
             retention: r,
         };
-        let s = simulated_stats(scene, opts, stats, kicks, seed, search.duration, search.fps)?;
+        let s = observed_stats(
+            scene,
+            opts,
+            stats,
+            kicks,
+            seed,
+            search.duration,
+            search.fps,
+            search.view.as_ref(),
+        )?;
         evaluations += 1;
         let d = video.distance(&s);
         let j = d.speed_ks + d.msd_log_rms + d.vacf_rms;
@@ -222,11 +491,38 @@ pub fn calibrate_kicks(
     };
     let (fraction, retention) = (mean(0), mean(1));
     let (objective_value, distance) = objective(fraction, retention, search.seed)?;
+    // The goodness: the answer run for the video's length with at least three seeds.
+    let seeds = (search.repeats + 1).max(3);
+    let video_duration = video.duration.max(1.0 / search.fps);
+    let mut sims = Vec::with_capacity(seeds);
+    for k in 0..seeds {
+        sims.push(observed_stats(
+            scene,
+            opts,
+            stats,
+            Kicks {
+                fraction,
+                retention,
+            },
+            search.seed + k as u64,
+            video_duration,
+            search.fps,
+            search.view.as_ref(),
+        )?);
+    }
+    evaluations += seeds;
+    let to_video: Vec<StatsDistance> = sims.iter().map(|s| video.distance(s)).collect();
+    let goodness = Goodness::of(&to_video, &sims, video_duration);
+    let inflate = (search.duration / video_duration + 1.0 / fits.len() as f64).sqrt();
     Ok(KickFit {
         fraction,
         retention,
         fraction_std: std(0),
         retention_std: std(1),
+        fraction_uncertainty: std(0) * inflate,
+        retention_uncertainty: std(1) * inflate,
+        view: search.view,
+        goodness,
         fits,
         objective: objective_value,
         distance,

@@ -7,13 +7,14 @@ use super::blueprint::VIEW_TOP;
 use crate::rerun;
 use leidenfrost_model::error::{Error, Result};
 use rerun::components::Position2D;
+use rerun::components::VideoTimestamp;
 use rerun::datatypes::TimeRange;
 use rerun::external::re_chunk_store::{AbsoluteTimeRange, Chunk, RangeQuery};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::external::re_sdk_types::blueprint::archetypes::{ViewContents, VisibleTimeRanges};
 use rerun::external::re_sdk_types::blueprint::components::VisibleTimeRange;
 use rerun::log::LogMsg;
-use rerun::{EntityPath, Points2D, TimelineName};
+use rerun::{EntityPath, Points2D, TimelineName, VideoFrameReference};
 use std::collections::BTreeSet;
 use std::path::Path;
 
@@ -124,6 +125,30 @@ impl RecordingFile {
                     time.as_i64() as f64 * 1e-9,
                     points.iter().map(|p| [p.x(), p.y()]).collect(),
                 ));
+            }
+        }
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        rows
+    }
+
+    /// The video frame references logged at `entity`: (sim_time [s], the video's timestamp
+    /// [ns]) of each, in time order.
+    pub fn video_frames(&self, entity: &str) -> Vec<(f64, i64)> {
+        let timeline = TimelineName::from(TIMELINE);
+        let component = VideoFrameReference::descriptor_timestamp().component;
+        let entity = EntityPath::from(entity);
+        let mut rows = Vec::new();
+        for chunk in self
+            .recording
+            .iter()
+            .filter(|c| *c.entity_path() == entity && !c.is_static())
+        {
+            let times = chunk.iter_component_indices(timeline, component);
+            let stamps = chunk.iter_component::<VideoTimestamp>(component);
+            for ((time, _), stamp) in times.zip(stamps) {
+                for s in stamp.iter() {
+                    rows.push((time.as_i64() as f64 * 1e-9, s.0.0));
+                }
             }
         }
         rows.sort_by(|a, b| a.0.total_cmp(&b.0));
