@@ -368,7 +368,6 @@ drop_height = [0.01, 0.04]
         view: None,
     };
     let fit = calibrate_kicks(&scene, &video, &search, &opts, &stats).unwrap();
-    eprintln!("goodness {:#?}", fit.goodness);
     let rel = |a: f64, b: f64| (a / b - 1.0).abs();
     assert!(
         rel(fit.fraction, truth.fraction) < 0.1 && rel(fit.retention, truth.retention) < 0.1,
@@ -380,6 +379,13 @@ drop_height = [0.01, 0.04]
     );
     assert!(fit.fraction_std.is_finite() && fit.retention_std.is_finite());
     assert!(fit.distance.speed_ks < 0.1, "{:?}", fit.distance);
+    // The model made the video: its distances are those between seeds.
+    assert!(
+        fit.goodness.matches && fit.goodness.warning.is_none(),
+        "{:#?}",
+        fit.goodness
+    );
+    assert!(fit.fraction_uncertainty > fit.fraction_std && fit.retention_uncertainty > 0.0);
 }
 
 #[cfg(feature = "recording")]

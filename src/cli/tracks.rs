@@ -107,6 +107,11 @@ pub struct TracksArgs {
     /// and `run --tracks-format trackpy` put it at the image centre, e.g. 511.5,511.5).
     #[arg(long, allow_hyphen_values = true)]
     origin_px: Option<Pair>,
+    /// The video's size in pixels, WIDTH,HEIGHT: the native (simulated) files are seen
+    /// through its field of view (--metres-per-pixel, the plate's centre at --origin-px, by
+    /// default the image centre), so that their statistics select what the camera selects.
+    #[arg(long, requires = "metres_per_pixel")]
+    view_px: Option<Pair>,
     /// The scene the tracks come from: its plate bounds g(r)'s edge correction and the wall
     /// time, its sphere sets the diameter. Left out: the data's bounding box, no wall.
     #[arg(long)]
@@ -163,18 +168,47 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
     opts.subtract_drift = a.subtract_drift;
     opts.pair_cutoff = a.pair_cutoff;
     opts.pair_bin = a.pair_bin;
+    let view_px = match a.view_px {
+        Some(Pair(w, h)) => {
+            for (flag, v) in [("--view-px width", w), ("--view-px height", h)] {
+                check_range(flag, v, 1.0, 1e6)?;
+                if v.fract() != 0.0 {
+                    return Err(leidenfrost::error::Error::invalid(
+                        flag,
+                        v,
+                        "a whole number of pixels",
+                    ));
+                }
+            }
+            Some((w as u32, h as u32))
+        }
+        None => None,
+    };
+    let origin_px = match (a.origin_px, view_px) {
+        (Some(p), _) => (p.0, p.1),
+        (None, Some((w, h))) => (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)),
+        (None, None) => (0.0, 0.0),
+    };
     let units = Units {
         metres_per_pixel: a.metres_per_pixel,
         fps: a.fps,
-        origin_px: a.origin_px.map_or((0.0, 0.0), |p| (p.0, p.1)),
+        origin_px,
     };
     // Every flag is checked before any file is read.
     opts.validate()?;
     units.validate()?;
+    let view = match (view_px, a.metres_per_pixel) {
+        (Some((w, h)), Some(m)) => Some(calibrate::View::of_camera(w, h, m, origin_px)),
+        _ => None,
+    };
     let mut sets: Vec<(String, Format, TrackStats)> = Vec::new();
     for f in &a.files {
         let name = f.display().to_string();
         let (data, format) = read_tracks(f, &units)?;
+        let data = match &view {
+            Some(v) if matches!(format, Format::Native) => v.observe(data),
+            _ => data,
+        };
         let stats = data.stats(&opts, &name)?;
         sets.push((name, format, stats));
     }

@@ -278,6 +278,19 @@ pub struct Goodness {
     pub warning: Option<String>,
 }
 
+/// The distance of simulated tracks that give no statistics.
+fn unseen() -> StatsDistance {
+    StatsDistance {
+        speed_ks: f64::INFINITY,
+        msd_log_rms: f64::INFINITY,
+        vacf_rms: f64::INFINITY,
+        pair_correlation_rms: f64::INFINITY,
+        contact_rate_relative: f64::INFINITY,
+        wall_fraction_difference: None,
+        persistence_time_relative: None,
+    }
+}
+
 /// The parts of a distance that [`Goodness`] compares, in its order.
 fn parts(d: &StatsDistance) -> [f64; 5] {
     [
@@ -328,7 +341,7 @@ impl Goodness {
         let off: Vec<String> = names
             .iter()
             .zip(&all)
-            .filter(|(_, s)| !(s.ratio <= MISMATCH_RATIO))
+            .filter(|(_, s)| s.ratio.is_nan() || s.ratio > MISMATCH_RATIO)
             .map(|(n, s)| {
                 format!(
                     "{n} {:.3} against {:.3} between seeds ({:.1}x)",
@@ -336,6 +349,14 @@ impl Goodness {
                 )
             })
             .collect();
+        let off = if sims.len() < 2 {
+            vec![format!(
+                "no seed-to-seed scatter: {} of the runs at the answer gave statistics",
+                sims.len()
+            )]
+        } else {
+            off
+        };
         let warning = (!off.is_empty()).then(|| {
             format!(
                 "the model does not match the video at the answer: {} (more than {MISMATCH_RATIO}x \
@@ -384,6 +405,21 @@ pub fn observed_stats(
     fps: f64,
     view: Option<&View>,
 ) -> Result<TrackStats> {
+    observed_tracks(scene, opts, kicks, seed, duration, fps, view)?
+        .stats(stats, "the simulated tracks")
+}
+
+/// The tracks of `scene` run for `duration` [s] with `kicks` and `seed`, sampled at `fps` and
+/// seen through `view` (the whole plate if `None`).
+pub fn observed_tracks(
+    scene: &Scene,
+    opts: &RunOptions,
+    kicks: Kicks,
+    seed: u64,
+    duration: f64,
+    fps: f64,
+    view: Option<&View>,
+) -> Result<Tracks> {
     let mut sc = scene.clone();
     sc.kicks = kicks;
     sc.seed = seed;
@@ -395,11 +431,21 @@ pub fn observed_stats(
     };
     run(&sc, &opts, &mut sampler)?;
     let tracks = sampler.into_tracks();
-    let tracks = match view {
+    Ok(match view {
         Some(v) => v.observe(tracks),
         None => tracks,
-    };
-    tracks.stats(stats, "the simulated tracks")
+    })
+}
+
+/// The statistics of simulated tracks, `None` when they cannot give any (fewer than two
+/// spheres seen, or fewer than two frames: kicks too weak to bring the spheres into the
+/// view); other errors are errors.
+fn stats_if_seen(tracks: &Tracks, stats: &StatsOptions) -> Result<Option<TrackStats>> {
+    let source = "the simulated tracks";
+    if tracks.check(source).is_err() {
+        return Ok(None);
+    }
+    tracks.stats(stats, source).map(Some)
 }
 
 /// Fits the kicks of `scene` to the `video` statistics (see the module's documentation).
@@ -432,10 +478,9 @@ pub fn calibrate_kicks(
             fraction: f,
             retention: r,
         };
-        let s = observed_stats(
+        let t = observed_tracks(
             scene,
             opts,
-            stats,
             kicks,
             seed,
             search.duration,
@@ -443,6 +488,10 @@ pub fn calibrate_kicks(
             search.view.as_ref(),
         )?;
         evaluations += 1;
+        let Some(s) = stats_if_seen(&t, stats)? else {
+            // Nothing to compare: as far from the video as can be.
+            return Ok((f64::MAX, unseen()));
+        };
         let d = video.distance(&s);
         let j = d.speed_ks + d.msd_log_rms + d.vacf_rms;
         Ok((if j.is_finite() { j } else { f64::MAX }, d))
@@ -496,10 +545,9 @@ pub fn calibrate_kicks(
     let video_duration = video.duration.max(1.0 / search.fps);
     let mut sims = Vec::with_capacity(seeds);
     for k in 0..seeds {
-        sims.push(observed_stats(
+        let t = observed_tracks(
             scene,
             opts,
-            stats,
             Kicks {
                 fraction,
                 retention,
@@ -508,7 +556,11 @@ pub fn calibrate_kicks(
             video_duration,
             search.fps,
             search.view.as_ref(),
-        )?);
+        )?;
+        // A seed whose spheres the camera never sees twice has no statistics: left out.
+        if let Some(s) = stats_if_seen(&t, stats)? {
+            sims.push(s);
+        }
     }
     evaluations += seeds;
     let to_video: Vec<StatsDistance> = sims.iter().map(|s| video.distance(s)).collect();
