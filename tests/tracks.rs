@@ -388,6 +388,91 @@ drop_height = [0.01, 0.04]
     assert!(fit.fraction_uncertainty > fit.fraction_std && fit.retention_uncertainty > 0.0);
 }
 
+#[test]
+fn a_video_the_kick_model_cannot_match_is_reported_and_warned_of() {
+    // Brownian tracks: velocities by finite differences anticorrelated from one frame to the
+    // next (VACF -1/2 at lag 1), which flights between bounces, each ballistic for ~0.1 s,
+    // never give. The fit finds its nearest kicks but must say that they do not match.
+    use leidenfrost::analysis::tracks::{Track, Tracks};
+    let (particles, frames, fps) = (12usize, 1200usize, 60.0);
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    // A Gaussian from a xorshift generator (Box-Muller): the test needs no generator crate.
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let mut gauss = move || {
+        let (u, v) = (uniform(), uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    };
+    let step = 0.004; // m per frame per component: speeds ~0.3 m/s, as the kicks give
+    let tracks = Tracks {
+        frame_interval: 1.0 / fps,
+        tracks: (0..particles)
+            .map(|p| {
+                let (mut x, mut y) = (-0.15 + 0.1 * (p % 4) as f64, -0.1 + 0.1 * (p / 4) as f64);
+                let (mut xs, mut ys) = (Vec::new(), Vec::new());
+                for _ in 0..frames {
+                    xs.push(x);
+                    ys.push(y);
+                    x += step * gauss();
+                    y += step * gauss();
+                }
+                Track {
+                    id: p as i64,
+                    frames: (0..frames as i64).collect(),
+                    x: xs,
+                    y: ys,
+                }
+            })
+            .collect(),
+    };
+    let scene = parse_scene(
+        r#"
+duration = 20.0
+fidelity = "map"
+[plate]
+radius = 0.25
+rim_height = 0.1
+[model]
+map_points = 60
+[spawn]
+count = 12
+region = [-0.2, 0.2, -0.2, 0.2]
+drop_height = [0.01, 0.04]
+"#,
+        "calibration.toml",
+    )
+    .unwrap();
+    let opts = RunOptions {
+        cache_dir: Some(std::env::temp_dir().join("leidenfrost-tracks-cache")),
+        ..RunOptions::default()
+    };
+    let mut stats = StatsOptions::new(scene.sphere.diameter, Arena::BoundingBox);
+    stats.max_lag = Some(300);
+    let video = tracks.stats(&stats, "brownian").unwrap();
+    let search = KickSearch {
+        grid: 3,
+        iterations: 4,
+        duration: 20.0,
+        seed: 1,
+        repeats: 1,
+        fps,
+        fraction_range: [0.05, 0.8],
+        retention_range: [0.0, 0.95],
+        view: None,
+    };
+    let fit = calibrate_kicks(&scene, &video, &search, &opts, &stats).unwrap();
+    let g = &fit.goodness;
+    assert!(!g.matches, "{g:#?}");
+    assert!(g.vacf_rms.ratio > 2.0, "{g:#?}");
+    let warning = g.warning.as_deref().expect("a warning");
+    assert!(warning.contains("VACF RMS"), "{warning}");
+    assert_eq!(g.seeds, 3, "at least three seeds at the answer");
+}
+
 #[cfg(feature = "recording")]
 #[test]
 fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {

@@ -645,6 +645,46 @@ fn nelder_mead(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use leidenfrost_model::analysis::tracks::Track;
+
+    #[test]
+    fn a_camera_view_covers_its_pixels_and_keeps_ids_across_gaps() {
+        // 100 x 80 px of 1 mm, the plate's centre at the image centre: x in [-50, 50] mm,
+        // y in [-40, 40] mm.
+        let v = View::of_camera(100, 80, 1e-3, (49.5, 39.5));
+        for (got, want) in [(v.x, [-0.05, 0.05]), (v.y, [-0.04, 0.04])] {
+            assert!((got[0] - want[0]).abs() < 1e-15 && (got[1] - want[1]).abs() < 1e-15);
+        }
+        // Off-centre origin: the plate's centre filmed at pixel (0, 0), the image's top left.
+        let corner = View::of_camera(100, 80, 1e-3, (0.0, 0.0));
+        assert!(corner.sees(0.0, 0.0) && corner.sees(0.09, -0.07) && !corner.sees(-0.001, 0.0));
+        // A sphere crossing out of the view and back: two stretches, one id, a gap between.
+        let xs = [0.0, 0.03, 0.06, 0.09, 0.06, 0.03, 0.0, 0.2];
+        let tracks = Tracks {
+            frame_interval: 0.01,
+            tracks: vec![
+                Track {
+                    id: 4,
+                    frames: (10..18).collect(),
+                    x: xs.to_vec(),
+                    y: vec![0.0; 8],
+                },
+                Track {
+                    id: 5,
+                    frames: vec![0, 1],
+                    x: vec![1.0, 1.1],
+                    y: vec![0.0, 0.0],
+                },
+            ],
+        };
+        let seen = v.observe(tracks);
+        assert_eq!(seen.tracks.len(), 1, "a sphere never in view is left out");
+        let t = &seen.tracks[0];
+        assert_eq!(t.id, 4);
+        assert_eq!(t.frames, vec![10, 11, 15, 16]);
+        assert_eq!(t.x, vec![0.0, 0.03, 0.03, 0.0]);
+        assert_eq!(seen.frame_interval, 0.01);
+    }
 
     #[test]
     fn nelder_mead_finds_the_minimum_of_a_quadratic() {
