@@ -26,12 +26,14 @@ import json, sys
 fit = json.load(open(sys.argv[1]))["fit"]
 seed, f0, r0 = sys.argv[2], float(sys.argv[3]), float(sys.argv[4])
 f, sf, r, sr = fit["fraction"], fit["fraction_uncertainty"], fit["retention"], fit["retention_uncertainty"]
-g = fit["goodness"]
+g, c = fit["goodness"], fit["consistent"]
 inside = abs(f - f0) <= 2 * sf and abs(r - r0) <= 2 * sr
 print(f"seed {seed}: fraction {f:.3f} +- {sf:.3f} ({(f - f0) / sf:+.1f} sigma), "
       f"retention {r:.3f} +- {sr:.3f} ({(r - r0) / sr:+.1f} sigma), truth within 2 sigma: {inside}; "
       f"goodness ratio {g['objective']['ratio']:.2f} (ln-MSD {g['msd_log_rms']['ratio']:.2f}, "
       f"g(r) {g['pair_correlation_rms']['ratio']:.2f}), matches {g['matches']}, "
-      f"{fit['evaluations']} runs")
+      f"{fit['evaluations']} runs; consistent kicks fraction {c['fraction'][0]:.2f}-{c['fraction'][1]:.2f}, "
+      f"retention {c['retention'][0]:.2f}-{c['retention'][1]:.2f}; spread-only sigma "
+      f"{fit['fraction_std']:.3f}, {fit['retention_std']:.3f}")
 PY
 done

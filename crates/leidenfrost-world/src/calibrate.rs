@@ -19,8 +19,11 @@
 //!
 //! Uncertainty: the fits' spread over the simulation's seeds measures how far one realisation of
 //! the scene moves the answer; the video is one more realisation, of its own length, so the
-//! uncertainty of the mean of M fits is spread x sqrt(T_eval / T_video + 1 / M), with T_eval the
-//! evaluations' simulated time and T_video the video's.
+//! uncertainty of the mean of M fits is at least spread x sqrt(T_eval / T_video + 1 / M), with
+//! T_eval the evaluations' simulated time and T_video the video's. The fits all start from the
+//! grid's best, so where the video constrains the kicks weakly (a long valley of equally good
+//! kicks) their spread understates it: the uncertainty is also at least a quarter of the range
+//! of the kicks the video cannot tell from the answer ([`Consistent`]).
 //!
 //! Through the video's camera ([`View`]): a camera that films part of the plate sees each sphere
 //! only while it is in the field of view, so its tracks have gaps and its statistics select the
@@ -196,11 +199,14 @@ pub struct KickFit {
     pub fraction_std: f64,
     /// Standard deviation of the retention over the fits [-].
     pub retention_std: f64,
-    /// Uncertainty of the fraction: `fraction_std` x sqrt(T_eval / T_video + 1 / fits), the
-    /// video's own realisation included (module documentation) [-].
+    /// Uncertainty of the fraction: the larger of `fraction_std` x sqrt(T_eval / T_video +
+    /// 1 / fits) (the video's own realisation included) and a quarter of the range of
+    /// [`Consistent`] (so that +-2 sigma spans it); module documentation [-].
     pub fraction_uncertainty: f64,
     /// Uncertainty of the retention, likewise [-].
     pub retention_uncertainty: f64,
+    /// The kicks the video cannot tell from the answer.
+    pub consistent: Consistent,
     /// The field of view the simulated spheres were seen through; `None`: the whole plate.
     pub view: Option<View>,
     /// How well the answer matches the video, against the seed-to-seed scatter.
@@ -247,6 +253,9 @@ pub const MISMATCH_RATIO: f64 = 2.0;
 pub struct Scatter {
     /// Mean distance of the video from the simulations at the answer [-].
     pub video: f64,
+    /// Standard deviation of that distance over the seeds: how much one realisation of the
+    /// simulation moves it [-].
+    pub video_std: f64,
     /// Mean distance between two simulations at the answer with different seeds [-].
     pub seed_to_seed: f64,
     /// Largest distance between two such simulations [-].
@@ -276,6 +285,53 @@ pub struct Goodness {
     pub matches: bool,
     /// What does not match, when something does not; `None` when everything does.
     pub warning: Option<String>,
+}
+
+/// The kicks that the video cannot tell from the answer: the grid's points and the fits whose
+/// objective is within twice its scatter over the simulation's seeds (the standard deviation of
+/// the video's objective over the runs at the answer) of the best. A video that sees little (a small field of view, few
+/// spheres) leaves a long valley of such kicks, along which the fits with each seed, all started
+/// from the grid's best, need not spread.
+#[derive(Debug, Clone, Serialize)]
+pub struct Consistent {
+    /// The objective's tolerance: twice its standard deviation over seeds at the answer [-].
+    pub tolerance: f64,
+    /// Grid points within it [-].
+    pub grid_points: usize,
+    /// Range of `kicks.fraction` within it (the grid's points and the fits) [-].
+    pub fraction: [f64; 2],
+    /// Range of `kicks.retention` within it [-].
+    pub retention: [f64; 2],
+}
+
+impl Consistent {
+    fn of(grid: &[Evaluation], fits: &[[f64; 2]], best: f64, goodness: &Goodness) -> Consistent {
+        let tolerance = 2.0 * goodness.objective.video_std;
+        let tolerance = if tolerance.is_finite() {
+            tolerance
+        } else {
+            0.0
+        };
+        let near: Vec<[f64; 2]> = grid
+            .iter()
+            .filter(|e| e.objective <= best + tolerance)
+            .map(|e| [e.fraction, e.retention])
+            .collect();
+        let grid_points = near.len();
+        let all: Vec<[f64; 2]> = near.into_iter().chain(fits.iter().copied()).collect();
+        let range = |i: usize| {
+            all.iter()
+                .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], p| {
+                    [lo.min(p[i]), hi.max(p[i])]
+                })
+        };
+        Consistent {
+            tolerance,
+            grid_points,
+            fraction: range(0),
+            retention: range(1),
+        }
+    }
 }
 
 /// The distance of simulated tracks that give no statistics.
@@ -317,8 +373,11 @@ impl Goodness {
         };
         let scatter = |k: usize| {
             let (v, s) = (mean(&video, k), mean(&pairs, k));
+            let var = video.iter().map(|r| (r[k] - v).powi(2)).sum::<f64>()
+                / (video.len().max(2) - 1) as f64;
             Scatter {
                 video: v,
+                video_std: var.sqrt(),
                 seed_to_seed: s,
                 seed_to_seed_max: pairs.iter().map(|r| r[k]).fold(0.0, f64::max),
                 ratio: if s > 0.0 {
@@ -566,13 +625,24 @@ pub fn calibrate_kicks(
     let to_video: Vec<StatsDistance> = sims.iter().map(|s| video.distance(s)).collect();
     let goodness = Goodness::of(&to_video, &sims, video_duration);
     let inflate = (search.duration / video_duration + 1.0 / fits.len() as f64).sqrt();
+    let consistent = Consistent::of(&grid, &fits, best.objective.min(objective_value), &goodness);
+    let uncertainty = |i: usize| {
+        let spread = std(i) * inflate;
+        let range = if i == 0 {
+            consistent.fraction
+        } else {
+            consistent.retention
+        };
+        spread.max(0.25 * (range[1] - range[0]))
+    };
     Ok(KickFit {
         fraction,
         retention,
         fraction_std: std(0),
         retention_std: std(1),
-        fraction_uncertainty: std(0) * inflate,
-        retention_uncertainty: std(1) * inflate,
+        fraction_uncertainty: uncertainty(0),
+        retention_uncertainty: uncertainty(1),
+        consistent,
         view: search.view,
         goodness,
         fits,
