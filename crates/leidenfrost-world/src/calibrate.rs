@@ -23,7 +23,8 @@
 //! T_eval the evaluations' simulated time and T_video the video's. The fits all start from the
 //! grid's best, so where the video constrains the kicks weakly (a long valley of equally good
 //! kicks) their spread understates it: the uncertainty is also at least a quarter of the range
-//! of the kicks the video cannot tell from the answer ([`Consistent`]).
+//! of the kicks the video cannot tell from the answer ([`Consistent`]), so that +-2 sigma spans
+//! it.
 //!
 //! Through the video's camera ([`View`]): a camera that films part of the plate sees each sphere
 //! only while it is in the field of view, so its tracks have gaps and its statistics select the
@@ -287,15 +288,17 @@ pub struct Goodness {
     pub warning: Option<String>,
 }
 
-/// The kicks that the video cannot tell from the answer: the grid's points and the fits whose
-/// objective is within twice its scatter over the simulation's seeds (the standard deviation of
-/// the video's objective over the runs at the answer) of the best. A video that sees little (a small field of view, few
+/// The kicks that the video cannot tell from the answer: the fits, and the grid's points whose
+/// objective is at most the largest distance between two simulations at the answer with
+/// different seeds. If the model holds, the video's objective at the true kicks is distributed
+/// as those distances are (the video is one more realisation), so the true kicks lie in this
+/// set unless the video is more atypical than every pair of seeds (a test inverted into a set). A video that sees little (a small field of view, few
 /// spheres) leaves a long valley of such kicks, along which the fits with each seed, all started
 /// from the grid's best, need not spread.
 #[derive(Debug, Clone, Serialize)]
 pub struct Consistent {
-    /// The objective's tolerance: twice its standard deviation over seeds at the answer [-].
-    pub tolerance: f64,
+    /// The objective's threshold: the largest seed-to-seed distance at the answer [-].
+    pub threshold: f64,
     /// Grid points within it [-].
     pub grid_points: usize,
     /// Range of `kicks.fraction` within it (the grid's points and the fits) [-].
@@ -305,16 +308,11 @@ pub struct Consistent {
 }
 
 impl Consistent {
-    fn of(grid: &[Evaluation], fits: &[[f64; 2]], best: f64, goodness: &Goodness) -> Consistent {
-        let tolerance = 2.0 * goodness.objective.video_std;
-        let tolerance = if tolerance.is_finite() {
-            tolerance
-        } else {
-            0.0
-        };
+    fn of(grid: &[Evaluation], fits: &[[f64; 2]], goodness: &Goodness) -> Consistent {
+        let threshold = goodness.objective.seed_to_seed_max;
         let near: Vec<[f64; 2]> = grid
             .iter()
-            .filter(|e| e.objective <= best + tolerance)
+            .filter(|e| e.objective <= threshold)
             .map(|e| [e.fraction, e.retention])
             .collect();
         let grid_points = near.len();
@@ -326,7 +324,7 @@ impl Consistent {
                 })
         };
         Consistent {
-            tolerance,
+            threshold,
             grid_points,
             fraction: range(0),
             retention: range(1),
@@ -625,7 +623,7 @@ pub fn calibrate_kicks(
     let to_video: Vec<StatsDistance> = sims.iter().map(|s| video.distance(s)).collect();
     let goodness = Goodness::of(&to_video, &sims, video_duration);
     let inflate = (search.duration / video_duration + 1.0 / fits.len() as f64).sqrt();
-    let consistent = Consistent::of(&grid, &fits, best.objective.min(objective_value), &goodness);
+    let consistent = Consistent::of(&grid, &fits, &goodness);
     let uncertainty = |i: usize| {
         let spread = std(i) * inflate;
         let range = if i == 0 {
