@@ -532,6 +532,50 @@ fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // The rendered MP4 itself under them: one frame reference per frame of the video.
+    #[cfg(feature = "h264")]
+    {
+        let (mp4, filmed) = (d.join("video.mp4"), d.join("filmed.rrd"));
+        let rendered = ok_json(
+            &[
+                &["render", FIG1A, "--out", s(&mp4), "--json"][..],
+                &camera[..],
+            ]
+            .concat(),
+        );
+        let ran = ok_json(
+            &[
+                &[
+                    "run",
+                    FIG1A,
+                    "--no-scene-outputs",
+                    "--rrd",
+                    s(&filmed),
+                    "--video-tracks",
+                    s(&truth),
+                    "--video",
+                    s(&mp4),
+                    "--json",
+                ][..],
+                &camera[..],
+            ]
+            .concat(),
+        );
+        assert_eq!(ran["video"]["frames"], rendered["frames"], "{ran}");
+        let file = leidenfrost::output::recording::inspect::RecordingFile::read(&filmed).unwrap();
+        let refs = file.video_frames(leidenfrost::output::recording::video::FILM);
+        assert_eq!(Some(refs.len() as u64), rendered["frames"].as_u64());
+        let out = Command::new(&cli)
+            .args(["rrd", "verify"])
+            .arg(&filmed)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
     // Without the recording, the video tracks have nowhere to go.
     let refused = bin(&[
         "run",
