@@ -4,7 +4,7 @@
 use super::shared::{CacheDirFlag, CameraArgs, JsonFlag, YesFlag, arena_of};
 use super::{names, print};
 use clap::Args;
-use leidenfrost::error::{Result, check_range};
+use leidenfrost::error::{Result, check_count, check_range};
 use leidenfrost::material::Sphere;
 use leidenfrost::output::camera::{FrameSampler, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
@@ -64,6 +64,11 @@ pub struct TracksArgs {
     /// and `run --tracks-format trackpy` put it at the image centre, e.g. 511.5,511.5).
     #[arg(long, allow_hyphen_values = true)]
     origin_px: Option<Pair>,
+    /// The video's size in pixels, WIDTH,HEIGHT: the native (simulated) files are seen
+    /// through its field of view (--metres-per-pixel, the plate's centre at --origin-px, by
+    /// default the image centre), so that their statistics select what the camera selects.
+    #[arg(long, requires = "metres_per_pixel")]
+    view_px: Option<Pair>,
     /// The scene the tracks come from: its plate bounds g(r)'s edge correction and the wall
     /// time, its sphere sets the diameter. Left out: the data's bounding box, no wall.
     #[arg(long)]
@@ -129,10 +134,31 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
     if let Some(p) = &a.csv {
         out.check("--csv", p)?;
     }
+    let view_px = match a.view_px {
+        Some(Pair(w, h)) => {
+            for (flag, v) in [("--view-px width", w), ("--view-px height", h)] {
+                check_range(flag, v, 1.0, 1e6)?;
+                if v.fract() != 0.0 {
+                    return Err(leidenfrost::error::Error::invalid(
+                        flag,
+                        v,
+                        "a whole number of pixels",
+                    ));
+                }
+            }
+            Some((w as u32, h as u32))
+        }
+        None => None,
+    };
+    let origin_px = match (a.origin_px, view_px) {
+        (Some(p), _) => (p.0, p.1),
+        (None, Some((w, h))) => (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)),
+        (None, None) => (0.0, 0.0),
+    };
     let units = Units {
         metres_per_pixel: a.metres_per_pixel,
         fps: a.fps,
-        origin_px: a.origin_px.map_or((0.0, 0.0), |p| (p.0, p.1)),
+        origin_px,
     };
     // Every flag is checked before any file (the scene, the tracks) is read; the defaults that
     // follow from the scene's diameter are checked once it is read.
@@ -156,10 +182,18 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
     opts.wavenumbers = a.wavenumbers.clone();
     opts.cluster_distance = a.cluster_distance;
     opts.validate()?;
+    let view = match (view_px, a.metres_per_pixel) {
+        (Some((w, h)), Some(m)) => Some(calibrate::View::of_camera(w, h, m, origin_px)),
+        _ => None,
+    };
     let mut sets: Vec<(String, Format, TrackStats)> = Vec::new();
     for f in &a.files {
         let name = f.display().to_string();
         let (data, format) = read_tracks(f, &units)?;
+        let data = match &view {
+            Some(v) if matches!(format, Format::Native) => v.observe(data),
+            _ => data,
+        };
         let stats = data.stats(&opts, &name)?;
         sets.push((name, format, stats));
     }
@@ -519,6 +553,17 @@ pub struct CalibrateKicksArgs {
     /// Frames per second of the video.
     #[arg(long)]
     fps: Option<f64>,
+    /// Width of the video [px]: with --height and --metres-per-pixel, the camera's field of
+    /// view, through which the simulated spheres are seen too (left out: the whole plate).
+    #[arg(long, requires_all = ["height", "metres_per_pixel"])]
+    width: Option<u32>,
+    /// Height of the video [px] (with --width).
+    #[arg(long, requires = "width")]
+    height: Option<u32>,
+    /// The pixel (column,row) that films the plate's centre (default: the image centre with
+    /// --width and --height, as `render` puts it; else 0,0).
+    #[arg(long, allow_hyphen_values = true)]
+    origin_px: Option<Pair>,
     /// The scene to fit the kicks of (default: the bundled fig1a.toml, run at map detail; a
     /// scene given here runs at its own fidelity unless --fidelity says otherwise).
     #[arg(long)]
@@ -571,13 +616,26 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
             s
         }
     };
+    let origin_px = match (a.origin_px, a.width.zip(a.height)) {
+        (Some(p), _) => (p.0, p.1),
+        (None, Some((w, h))) => (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)),
+        (None, None) => (0.0, 0.0),
+    };
     let units = Units {
         metres_per_pixel: a.metres_per_pixel,
         fps: a.fps,
-        origin_px: (0.0, 0.0),
+        origin_px,
     };
     // Every flag is checked before the video's tracks are read.
     units.validate()?;
+    let view = match (a.width.zip(a.height), a.metres_per_pixel) {
+        (Some((w, h)), Some(m)) => {
+            check_count("--width", w as u64, 1, 1 << 20)?;
+            check_count("--height", h as u64, 1, 1 << 20)?;
+            Some(calibrate::View::of_camera(w, h, m, origin_px))
+        }
+        _ => None,
+    };
     let (mut stats, _) = stats_setup(None, Some(sc.sphere.diameter), a.max_lag)?;
     let mut search = KickSearch {
         fraction_range: [a.fraction_range.0, a.fraction_range.1],
@@ -588,6 +646,7 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         seed: a.seed,
         repeats: a.repeats,
         fps: KickSearch::default().fps,
+        view,
     };
     search.validate()?;
     let cache_dir = a.cache_dir.dir()?;
@@ -626,19 +685,25 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
         duration: None,
     };
     let fit = calibrate::calibrate_kicks(&sc, &video, &search, &opts, &stats)?;
+    if let Some(w) = &fit.goodness.warning {
+        super::say::err!("warning: {w}");
+    }
     let value = json!({
         "video_tracks": name,
         "fit": fit,
         "wall_seconds": start.elapsed().as_secs_f64(),
     });
     print(a.json.json, value, || {
+        let g = &fit.goodness;
         format!(
             "kicks.fraction = {:.4} +- {:.4}, kicks.retention = {:.4} +- {:.4} (objective {:.4}: \
-             speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}; persistence {}) after {} runs",
+             speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}; persistence {}) after {} runs\n\
+             goodness ({} seeds of {:.1} s{}): the video's distance / the seed-to-seed scatter: \
+             objective {:.2}x, speed KS {:.2}x, ln-MSD {:.2}x, VACF {:.2}x, g(r) {:.2}x: {}",
             fit.fraction,
-            fit.fraction_std,
+            fit.fraction_uncertainty,
             fit.retention,
-            fit.retention_std,
+            fit.retention_uncertainty,
             fit.objective,
             fit.distance.speed_ks,
             fit.distance.msd_log_rms,
@@ -646,7 +711,24 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
             fit.distance
                 .persistence_time_relative
                 .map_or("-".into(), |p| format!("{:.1} % apart", 100.0 * p)),
-            fit.evaluations
+            fit.evaluations,
+            g.seeds,
+            g.duration,
+            if fit.view.is_some() {
+                ", through the video's view"
+            } else {
+                ", whole plate"
+            },
+            g.objective.ratio,
+            g.speed_ks.ratio,
+            g.msd_log_rms.ratio,
+            g.vacf_rms.ratio,
+            g.pair_correlation_rms.ratio,
+            if g.matches {
+                "matches"
+            } else {
+                "DOES NOT MATCH (see the warning)"
+            }
         )
     })?;
     Ok(())

@@ -53,6 +53,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 mod blueprint;
 mod geometry;
 pub mod inspect;
+pub mod video;
 
 /// Name of the recording's timeline [s].
 pub const TIMELINE: &str = "sim_time";
