@@ -95,6 +95,11 @@ pub struct TracksArgs {
     /// Contact distance of the clusters [m] (default 1.1 diameters).
     #[arg(long)]
     cluster_distance: Option<f64>,
+    /// Most frames of the structure statistics (S(k), psi_6 and g_6, clusters, number
+    /// fluctuations, C_vv, polar order), evenly spaced [-]: their cost is linear in it, S(k)'s the
+    /// largest (fewer for speed, more for smoother curves).
+    #[arg(long, default_value_t = StatsOptions::new(1.0, Arena::BoundingBox).structure_frames)]
+    structure_frames: usize,
     /// Draw the statistics of every file overlaid (MSD, VACF, speeds, g(r), F_s, alpha_2, van
     /// Hove, velocity components, S(k), g_6, clusters, number fluctuations, C_vv, free times)
     /// to this PNG.
@@ -168,6 +173,7 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
         pair_bin: a.pair_bin,
         wavenumbers: a.wavenumbers.clone(),
         cluster_distance: a.cluster_distance,
+        structure_frames: a.structure_frames,
         ..StatsOptions::new(Sphere::default().diameter, Arena::BoundingBox)
     };
     given.validate_given()?;
@@ -181,6 +187,7 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
     opts.pair_bin = a.pair_bin;
     opts.wavenumbers = a.wavenumbers.clone();
     opts.cluster_distance = a.cluster_distance;
+    opts.structure_frames = a.structure_frames;
     opts.validate()?;
     let view = match (view_px, a.metres_per_pixel) {
         (Some((w, h)), Some(m)) => Some(calibrate::View::of_camera(w, h, m, origin_px)),

@@ -163,6 +163,10 @@ fn bins_lags_and_grids_are_bounded_before_they_are_built() {
             vec!["--pair-bin", "1e-5"],
         ),
         (vec!["--max-lag", "0"], vec!["--max-lag", "[1, 1000000]"]),
+        (
+            vec!["--structure-frames", "0"],
+            vec!["--structure-frames", "[1, 1000000]"],
+        ),
     ] {
         refused_naming(
             &tracks(&d, "t.csv", &flags),
@@ -170,8 +174,10 @@ fn bins_lags_and_grids_are_bounded_before_they_are_built() {
             &format!("{flags:?}"),
         );
     }
-    // At the bound it runs: 1e5 bins.
+    // At the bound it runs: 1e5 bins; the structure of a single frame.
     let o = tracks(&d, "t.csv", &["--pair-cutoff", "1", "--pair-bin", "1e-5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = tracks(&d, "t.csv", &["--structure-frames", "1"]);
     assert!(o.status.success(), "{}", stderr(&o));
     // Lags summed over particles: 60 particles spanning a million frames each, --max-lag a
     // million, would hold 6e7 MSD values.
