@@ -192,6 +192,10 @@ struct Report {
     interrupted: bool,
 }
 
+#[allow(
+    clippy::too_many_lines,
+    reason = "the command's order is its contract: flags, plan, listing, shard, members under their locks, report"
+)]
 pub fn ensemble(a: EnsembleArgs) -> Result<()> {
     let threads = a.threads.unwrap_or(0);
     sim::check_threads(threads)?;

@@ -130,6 +130,10 @@ fn stats_setup(
     Ok((opts, sc))
 }
 
+#[allow(
+    clippy::too_many_lines,
+    reason = "flags checked before any file, then each file's statistics, then figure, table and report, in that order"
+)]
 pub fn tracks(a: TracksArgs) -> Result<()> {
     let start = Instant::now();
     let mut out = Outputs::with_inputs(a.files.iter().chain(&a.scene).map(PathBuf::as_path));
@@ -420,6 +424,10 @@ impl ImageSink for Images {
     }
 }
 
+#[allow(
+    clippy::too_many_lines,
+    reason = "flags checked before the scene, then the run through the camera with its sinks, in that order"
+)]
 pub fn render(a: RenderArgs) -> Result<()> {
     // The flags first, then the scene they concern.
     check_range("--jitter-px", a.jitter_px, 0.0, 1e3)?;
@@ -613,6 +621,10 @@ pub struct CalibrateKicksArgs {
     json: JsonFlag,
 }
 
+#[allow(
+    clippy::too_many_lines,
+    reason = "flags and estimate before any run, then the fit and its goodness report, in that order"
+)]
 pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
     let start = Instant::now();
     let sc = match &a.scene {

@@ -440,6 +440,10 @@ drop_height = [0.01, 0.04]
     assert_eq!(g.seeds, 3, "at least three seeds at the answer");
 }
 
+#[allow(
+    clippy::too_many_lines,
+    reason = "one scenario told in order: render a video, track it, record it beside the run, read the recording back"
+)]
 #[cfg(feature = "recording")]
 #[test]
 fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {

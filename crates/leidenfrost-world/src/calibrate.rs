@@ -520,6 +520,10 @@ fn stats_if_seen(tracks: &Tracks, stats: &StatsOptions) -> Result<Option<TrackSt
 }
 
 /// Fits the kicks of `scene` to the `video` statistics (see the module's documentation).
+#[allow(
+    clippy::too_many_lines,
+    reason = "the fit's steps (grid, refinements per seed, goodness at the answer, uncertainty) share the objective and its evaluation count"
+)]
 pub fn calibrate_kicks(
     scene: &Scene,
     video: &TrackStats,

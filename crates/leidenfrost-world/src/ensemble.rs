@@ -78,6 +78,10 @@ pub struct Plan {
 }
 
 /// Reads a plan and expands it into members; errors name the plan file, the line and the key.
+#[allow(
+    clippy::too_many_lines,
+    reason = "one pass over the plan: every check names the plan's line through the same locator, and each member's scene is refused at the line that set its key"
+)]
 pub fn load_plan(path: &Path) -> Result<Plan> {
     let text = leidenfrost_model::error::read_text_limited(
         path,
