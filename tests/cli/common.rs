@@ -26,9 +26,15 @@ pub fn rerun_cli() -> PathBuf {
         {
             return PathBuf::from("rerun");
         }
-        let script = concat!(env!("CARGO_MANIFEST_DIR"), "/.ci/install-rerun-cli");
+        // The workspace's script, found from whichever crate's tests include this file.
+        let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .ancestors()
+            .map(|d| d.join(".ci/install-rerun-cli"))
+            .find(|p| p.is_file())
+            .expect("the workspace's .ci/install-rerun-cli");
+        let script = script.display().to_string();
         let out = Command::new("bash")
-            .arg(script)
+            .arg(&script)
             .output()
             .unwrap_or_else(|e| panic!("cannot run {script}: {e}"));
         assert!(
