@@ -5,14 +5,15 @@ use super::{ModelArgs, NumericsArgs, names, print, refuse_given};
 use clap::{ArgMatches, Args};
 use leidenfrost::analysis::experiment::{self as ex, DEFAULT_BINS_PER_DECADE};
 use leidenfrost::bounce::{
-    BounceConfig, DEFAULT_REST_HEIGHT, Experiment, Fluctuations, Stop, TrajectoryRow, run_sequence,
+    BounceConfig, DEFAULT_REST_HEIGHT, Experiment, Fluctuations, Sequence, Stop, TrajectoryRow,
+    run_sequence,
 };
 use leidenfrost::error::{Error, Result, check_range};
 use leidenfrost::material::{STANDARD_GRAVITY, Sphere};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::{audio, plot};
 use serde_json::json;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct BounceArgs {
@@ -85,6 +86,41 @@ pub struct BounceArgs {
 }
 
 pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
+    check_bounce_flags(&a, m)?;
+    let mut out = Outputs::new();
+    for (flag, p) in [
+        ("--out", &a.out),
+        ("--trajectory", &a.trajectory),
+        ("--plot", &a.plot),
+        ("--mass-plot", &a.mass_plot),
+        ("--audio", &a.audio),
+    ] {
+        if let Some(p) = p {
+            out.check(flag, p)?;
+        }
+    }
+    let cfg = bounce_config(&a, m)?;
+    // Impacts run one after the other; a flight at the steady height is ~0.16 s.
+    let impacts = match cfg.stop {
+        Stop::Bounces(n) => n as f64,
+        Stop::Duration(d) => d.max(0.0) * 16.0,
+    };
+    // Each at about the steady height's speed (1 m/s bounds the hot plate's), one core.
+    super::confirm(
+        "--bounces/--duration",
+        impacts * leidenfrost::world::cost::impact(&cfg.params, &cfg.numerics, 1.0),
+        a.yes.yes,
+    )?;
+    let seq = run_sequence(&cfg)?;
+    write_bounce_files(&a, &cfg, &seq, &mut out)?;
+    out.commit()?;
+    let value = serde_json::to_value(&seq).expect("sequence serialises");
+    print(a.json.json, value, || bounce_table(&seq))?;
+    Ok(())
+}
+
+/// Refuses flags that would do nothing with the others given.
+fn check_bounce_flags(a: &BounceArgs, m: &ArgMatches) -> Result<()> {
     refuse_given(
         m,
         &["youngs_modulus"],
@@ -111,18 +147,12 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
             "given with --mass-loss (without it the mass never changes)",
         ));
     }
-    let mut out = Outputs::new();
-    for (flag, p) in [
-        ("--out", &a.out),
-        ("--trajectory", &a.trajectory),
-        ("--plot", &a.plot),
-        ("--mass-plot", &a.mass_plot),
-        ("--audio", &a.audio),
-    ] {
-        if let Some(p) = p {
-            out.check(flag, p)?;
-        }
-    }
+    Ok(())
+}
+
+/// The sequence's configuration: an experiment's, or the flags' drop and stop, with the
+/// flags' model, numerics, fluctuations and samplings.
+fn bounce_config(a: &BounceArgs, m: &ArgMatches) -> Result<BounceConfig> {
     let mut cfg = match a.experiment {
         Some(e) => e.config(),
         None => BounceConfig {
@@ -150,18 +180,16 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
     if a.audio.is_some() {
         cfg.gap_interval = Some(1.0 / audio::SAMPLE_RATE as f64);
     }
-    // Impacts run one after the other; a flight at the steady height is ~0.16 s.
-    let impacts = match cfg.stop {
-        Stop::Bounces(n) => n as f64,
-        Stop::Duration(d) => d.max(0.0) * 16.0,
-    };
-    // Each at about the steady height's speed (1 m/s bounds the hot plate's), one core.
-    super::confirm(
-        "--bounces/--duration",
-        impacts * leidenfrost::world::cost::impact(&cfg.params, &cfg.numerics, 1.0),
-        a.yes.yes,
-    )?;
-    let seq = run_sequence(&cfg)?;
+    Ok(cfg)
+}
+
+/// Writes the tables, plots and sound asked for (into `out`, committed by the caller).
+fn write_bounce_files(
+    a: &BounceArgs,
+    cfg: &BounceConfig,
+    seq: &Sequence,
+    out: &mut Outputs,
+) -> Result<()> {
     if let Some(path) = &a.out {
         out.csv(path, &seq.bounces)?;
     }
@@ -189,29 +217,29 @@ pub fn bounce(a: BounceArgs, m: &ArgMatches) -> Result<()> {
         let total = seq.bounces.last().map_or(0.0, |b| b.t_out);
         out.write(path, |tmp| audio::write_screech(tmp, &seq.gaps, total))?;
     }
-    out.commit()?;
-    let value = serde_json::to_value(&seq).expect("sequence serialises");
-    print(a.json.json, value, || {
-        let mut s = String::from("n  t_in_s  drop_m  rebound_m  energy_uJ  contact_ms  mass_g\n");
-        for b in &seq.bounces {
-            s += &format!(
-                "{}  {:.4}  {:.5}  {:.5}  {:+.1}  {:.2}  {:.4}\n",
-                b.index,
-                b.t_in,
-                b.drop_height,
-                b.rebound_height,
-                b.energy_change * 1e6,
-                b.contact_time * 1e3,
-                b.mass * 1e3
-            );
-        }
-        s + &match (seq.came_to_rest, seq.steady_height) {
-            (true, _) => "the sphere came to rest".to_string(),
-            (false, Some(h)) => format!("steady height {h:.4} m (mean of the last ten)"),
-            (false, None) => "fewer than ten bounces: no steady height".to_string(),
-        }
-    })?;
     Ok(())
+}
+
+/// The text output: one line per bounce, then how the sequence ended.
+fn bounce_table(seq: &Sequence) -> String {
+    let mut s = String::from("n  t_in_s  drop_m  rebound_m  energy_uJ  contact_ms  mass_g\n");
+    for b in &seq.bounces {
+        s += &format!(
+            "{}  {:.4}  {:.5}  {:.5}  {:+.1}  {:.2}  {:.4}\n",
+            b.index,
+            b.t_in,
+            b.drop_height,
+            b.rebound_height,
+            b.energy_change * 1e6,
+            b.contact_time * 1e3,
+            b.mass * 1e3
+        );
+    }
+    s + &match (seq.came_to_rest, seq.steady_height) {
+        (true, _) => "the sphere came to rest".to_string(),
+        (false, Some(h)) => format!("steady height {h:.4} m (mean of the last ten)"),
+        (false, None) => "fewer than ten bounces: no steady height".to_string(),
+    }
 }
 
 /// Most rows `analyze --trajectory` writes (about 300 MB of CSV).
@@ -251,27 +279,7 @@ pub struct AnalyzeArgs {
 }
 
 pub fn analyze(a: AnalyzeArgs, m: &ArgMatches) -> Result<()> {
-    if a.cold_reference.is_empty() {
-        refuse_given(
-            m,
-            &["mass", "bins_per_decade"],
-            "they enter the restitution curve and the energies, which need --cold-reference",
-        )?;
-        if let Some(p) = &a.plot {
-            return Err(Error::invalid(
-                "--plot",
-                p.display(),
-                "given with --cold-reference (Fig. 2c needs a cold reference for the loss curve)",
-            ));
-        }
-    }
-    if a.trajectory.is_none() {
-        refuse_given(
-            m,
-            &["trajectory_interval"],
-            "there is no --trajectory to sample",
-        )?;
-    }
+    check_analyze_flags(&a, m)?;
     let mut out = Outputs::with_inputs(
         a.contacts
             .iter()
@@ -300,32 +308,7 @@ pub fn analyze(a: AnalyzeArgs, m: &ArgMatches) -> Result<()> {
         .collect();
     let n_contacts: usize = sequences.iter().map(Vec::len).sum();
     if let Some(path) = &a.trajectory {
-        check_range("--trajectory-interval", a.trajectory_interval, 1e-7, 1.0)?;
-        if sequences.len() > 1 {
-            return Err(Error::invalid(
-                "--trajectory",
-                format!("{} contact files", sequences.len()),
-                "one contact file",
-            ));
-        }
-        let contacts = &sequences[0];
-        let span = contacts[contacts.len() - 1].t_out - contacts[0].t_in;
-        if span / a.trajectory_interval > MAX_TRAJECTORY_ROWS {
-            return Err(Error::invalid(
-                "--trajectory-interval",
-                a.trajectory_interval,
-                &format!(
-                    "at least {:e} s: the contacts span {span:e} s, and a trajectory is at most \
-                     {MAX_TRAJECTORY_ROWS:e} rows",
-                    span / MAX_TRAJECTORY_ROWS
-                ),
-            ));
-        }
-        let rows: Vec<TrajectoryRow> = ex::trajectory(&sequences[0], g, a.trajectory_interval)
-            .into_iter()
-            .map(|(t, height)| TrajectoryRow { t, height })
-            .collect();
-        out.csv(path, &rows)?;
+        write_trajectory(&a, &sequences, path, &mut out)?;
     }
     let mut value = json!({ "contacts": n_contacts, "flights": flights });
     let mut summary = format!(
@@ -335,50 +318,127 @@ pub fn analyze(a: AnalyzeArgs, m: &ArgMatches) -> Result<()> {
         heights
     );
     if !a.cold_reference.is_empty() {
-        let cold: Vec<Vec<f64>> = a
-            .cold_reference
-            .iter()
-            .map(|p| Ok(ex::flight_heights(&ex::read_contacts(p)?, g)))
-            .collect::<Result<_>>()?;
-        let cold_refs: Vec<&[f64]> = cold.iter().map(Vec::as_slice).collect();
-        let curve = ex::RestitutionCurve::from_sequences(&cold_refs, a.bins_per_decade)?;
-        let points: Vec<ex::InjectionPoint> = heights
-            .iter()
-            .flat_map(|h| ex::energy_injection(h, &curve, a.mass, g))
-            .collect();
-        let binned = ex::binned_injection(&points, a.bins_per_decade);
-        let cross = ex::intersection(&points, &curve, a.mass, g, a.bins_per_decade);
-        if let Some(path) = &a.plot {
-            let (lo, hi) = points
-                .iter()
-                .map(|p| p.drop_height)
-                .chain(curve.heights.iter().copied())
-                .fold((f64::INFINITY, 0.0f64), |(lo, hi), h| {
-                    (lo.min(h), hi.max(h))
-                });
-            let loss = curve.loss_curve(lo, hi, 40, a.mass, g)?;
-            let inj: Vec<(f64, f64)> = points
-                .iter()
-                .map(|p| (p.drop_height, p.energy_injection))
-                .collect();
-            out.write(path, |tmp| plot::fig2c(tmp, &loss, &inj, &binned, cross))?;
-        }
-        summary += &format!(
-            "\nrestitution curve: H [m] {:.4?}\n                   eps   {:.4?}\nbinned injection [(m, uJ)]: {:.3?}\nintersection of injection and loss: {}",
-            curve.heights,
-            curve.eps,
-            binned
-                .iter()
-                .map(|(h, e)| (*h, e * 1e6))
-                .collect::<Vec<_>>(),
-            cross.map_or("none".into(), |h| format!("{h:.4} m"))
-        );
-        value["restitution"] = serde_json::to_value(&curve).expect("serialises");
-        value["injection"] = serde_json::to_value(&points).expect("serialises");
-        value["binned_injection"] = json!(binned);
-        value["intersection_height"] = json!(cross);
+        summary += &against_cold_reference(&a, &heights, &mut value, &mut out)?;
     }
     out.commit()?;
     print(a.json.json, value, || summary)?;
     Ok(())
+}
+
+/// Refuses flags that would do nothing with the others given.
+fn check_analyze_flags(a: &AnalyzeArgs, m: &ArgMatches) -> Result<()> {
+    if a.cold_reference.is_empty() {
+        refuse_given(
+            m,
+            &["mass", "bins_per_decade"],
+            "they enter the restitution curve and the energies, which need --cold-reference",
+        )?;
+        if let Some(p) = &a.plot {
+            return Err(Error::invalid(
+                "--plot",
+                p.display(),
+                "given with --cold-reference (Fig. 2c needs a cold reference for the loss curve)",
+            ));
+        }
+    }
+    if a.trajectory.is_none() {
+        refuse_given(
+            m,
+            &["trajectory_interval"],
+            "there is no --trajectory to sample",
+        )?;
+    }
+    Ok(())
+}
+
+/// Writes the trajectory of eq. 2 between the contacts of the one contact file to `path`.
+fn write_trajectory(
+    a: &AnalyzeArgs,
+    sequences: &[Vec<ex::Contact>],
+    path: &Path,
+    out: &mut Outputs,
+) -> Result<()> {
+    let g = a.gravity;
+    check_range("--trajectory-interval", a.trajectory_interval, 1e-7, 1.0)?;
+    if sequences.len() > 1 {
+        return Err(Error::invalid(
+            "--trajectory",
+            format!("{} contact files", sequences.len()),
+            "one contact file",
+        ));
+    }
+    let contacts = &sequences[0];
+    let span = contacts[contacts.len() - 1].t_out - contacts[0].t_in;
+    if span / a.trajectory_interval > MAX_TRAJECTORY_ROWS {
+        return Err(Error::invalid(
+            "--trajectory-interval",
+            a.trajectory_interval,
+            &format!(
+                "at least {:e} s: the contacts span {span:e} s, and a trajectory is at most \
+                     {MAX_TRAJECTORY_ROWS:e} rows",
+                span / MAX_TRAJECTORY_ROWS
+            ),
+        ));
+    }
+    let rows: Vec<TrajectoryRow> = ex::trajectory(&sequences[0], g, a.trajectory_interval)
+        .into_iter()
+        .map(|(t, height)| TrajectoryRow { t, height })
+        .collect();
+    out.csv(path, &rows)?;
+    Ok(())
+}
+
+/// The hot sequences (rebound `heights` [m]) against the cold reference: the restitution
+/// curve, the energy injection, binned, and where it meets the loss; added to `value`, drawn
+/// to --plot, and returned as the text summary's lines.
+fn against_cold_reference(
+    a: &AnalyzeArgs,
+    heights: &[Vec<f64>],
+    value: &mut serde_json::Value,
+    out: &mut Outputs,
+) -> Result<String> {
+    let g = a.gravity;
+    let cold: Vec<Vec<f64>> = a
+        .cold_reference
+        .iter()
+        .map(|p| Ok(ex::flight_heights(&ex::read_contacts(p)?, g)))
+        .collect::<Result<_>>()?;
+    let cold_refs: Vec<&[f64]> = cold.iter().map(Vec::as_slice).collect();
+    let curve = ex::RestitutionCurve::from_sequences(&cold_refs, a.bins_per_decade)?;
+    let points: Vec<ex::InjectionPoint> = heights
+        .iter()
+        .flat_map(|h| ex::energy_injection(h, &curve, a.mass, g))
+        .collect();
+    let binned = ex::binned_injection(&points, a.bins_per_decade);
+    let cross = ex::intersection(&points, &curve, a.mass, g, a.bins_per_decade);
+    if let Some(path) = &a.plot {
+        let (lo, hi) = points
+            .iter()
+            .map(|p| p.drop_height)
+            .chain(curve.heights.iter().copied())
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), h| {
+                (lo.min(h), hi.max(h))
+            });
+        let loss = curve.loss_curve(lo, hi, 40, a.mass, g)?;
+        let inj: Vec<(f64, f64)> = points
+            .iter()
+            .map(|p| (p.drop_height, p.energy_injection))
+            .collect();
+        out.write(path, |tmp| plot::fig2c(tmp, &loss, &inj, &binned, cross))?;
+    }
+    let summary = format!(
+        "\nrestitution curve: H [m] {:.4?}\n                   eps   {:.4?}\nbinned injection [(m, uJ)]: {:.3?}\nintersection of injection and loss: {}",
+        curve.heights,
+        curve.eps,
+        binned
+            .iter()
+            .map(|(h, e)| (*h, e * 1e6))
+            .collect::<Vec<_>>(),
+        cross.map_or("none".into(), |h| format!("{h:.4} m"))
+    );
+    value["restitution"] = serde_json::to_value(&curve).expect("serialises");
+    value["injection"] = serde_json::to_value(&points).expect("serialises");
+    value["binned_injection"] = json!(binned);
+    value["intersection_height"] = json!(cross);
+    Ok(summary)
 }

@@ -572,27 +572,11 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
         error_heights,
         ..TradeoffPlan::default()
     };
-    {
-        // The reference and each setting: a hot and a cold impact at --height (the hot one up
-        // to `repeats` times), and a hot and a cold one at each further height, one core each.
-        use leidenfrost::world::cost;
-        let speed = |h: f64| leidenfrost::material::impact_speed(h, params.gravity);
-        let reference = studies::TradeoffSetting::reference();
-        let seconds: f64 = std::iter::once(&reference)
-            .chain(&plan.settings)
-            .map(|s| {
-                let p = leidenfrost::chain::ChainParams { n: s.n, ..params };
-                (1 + plan.repeats.max(1)) as f64 * cost::impact(&p, &s.numerics, speed(plan.height))
-                    + plan
-                        .error_heights
-                        .iter()
-                        .map(|&h| 2.0 * cost::impact(&p, &s.numerics, speed(h)))
-                        .sum::<f64>()
-                        / cost::cores()
-            })
-            .sum();
-        super::confirm("--error-heights/--sweep-heights", seconds, a.yes.yes)?;
-    }
+    super::confirm(
+        "--error-heights/--sweep-heights",
+        tradeoff_seconds(&params, &plan),
+        a.yes.yes,
+    )?;
     let (rows, refused) = studies::tradeoff(&params, &plan)?;
     if let Some(path) = &a.out {
         out.csv(path, &rows)?;
@@ -613,47 +597,72 @@ pub fn tradeoff(a: TradeoffArgs, m: &ArgMatches) -> Result<()> {
         "default_worst_injection_error": default.and_then(|r| r.worst_injection_error),
         "refused": refused,
     });
-    print(a.json.json, value, || {
-        let mut s = String::from(
-            "stepper  policy    N    target   dt_s (min-max)              wall_s    steps    \
-             rebound_err  injection_err  speedup\n",
-        );
-        for r in &rows {
-            s += &format!(
-                "{:8} {:8} {:4} {:8} {:.2e} ({:.1e}-{:.1e})  {:.3e} {:8} {:.2e}     {:.2e}       \
-                 {:<7.1}{}{}{}\n",
-                r.stepper,
-                r.policy,
-                r.n,
-                r.accuracy.map_or("-".into(), |a| format!("{a:.1e}")),
-                r.dt,
-                r.dt_min,
-                r.dt_max,
-                r.wall_seconds,
-                r.steps,
-                r.rebound_error,
-                r.injection_error,
-                r.speedup,
-                match (r.worst_rebound_error, r.worst_injection_error) {
-                    (Some(reb), Some(inj)) => format!(" worst {reb:.2e} {inj:.2e}"),
-                    _ => String::new(),
-                },
-                if r.frontier { " frontier" } else { "" },
-                if r.default { " (default)" } else { "" }
-            );
-        }
-        for r in &refused {
-            s += &format!(
-                "{:9} {:4} {:.2e}  refused: {}\n",
-                r.stepper,
-                r.n,
-                r.dt.unwrap_or(f64::NAN),
-                r.reason
-            );
-        }
-        s
-    })?;
+    print(a.json.json, value, || tradeoff_table(&rows, &refused))?;
     Ok(())
+}
+
+/// The estimated wall time of a trade-off plan [s]: the reference and each setting, a hot and
+/// a cold impact at its height (the hot one up to `repeats` times), and a hot and a cold one at
+/// each further height, one core each.
+fn tradeoff_seconds(params: &leidenfrost::chain::ChainParams, plan: &TradeoffPlan) -> f64 {
+    use leidenfrost::world::cost;
+    let speed = |h: f64| leidenfrost::material::impact_speed(h, params.gravity);
+    let reference = studies::TradeoffSetting::reference();
+    std::iter::once(&reference)
+        .chain(&plan.settings)
+        .map(|s| {
+            let p = leidenfrost::chain::ChainParams { n: s.n, ..*params };
+            (1 + plan.repeats.max(1)) as f64 * cost::impact(&p, &s.numerics, speed(plan.height))
+                + plan
+                    .error_heights
+                    .iter()
+                    .map(|&h| 2.0 * cost::impact(&p, &s.numerics, speed(h)))
+                    .sum::<f64>()
+                    / cost::cores()
+        })
+        .sum()
+}
+
+/// The text output: one line per setting, then the refused ones.
+fn tradeoff_table(rows: &[studies::TradeoffRow], refused: &[studies::RefusedSetting]) -> String {
+    let mut s = String::from(
+        "stepper  policy    N    target   dt_s (min-max)              wall_s    steps    \
+             rebound_err  injection_err  speedup\n",
+    );
+    for r in rows {
+        s += &format!(
+            "{:8} {:8} {:4} {:8} {:.2e} ({:.1e}-{:.1e})  {:.3e} {:8} {:.2e}     {:.2e}       \
+                 {:<7.1}{}{}{}\n",
+            r.stepper,
+            r.policy,
+            r.n,
+            r.accuracy.map_or("-".into(), |a| format!("{a:.1e}")),
+            r.dt,
+            r.dt_min,
+            r.dt_max,
+            r.wall_seconds,
+            r.steps,
+            r.rebound_error,
+            r.injection_error,
+            r.speedup,
+            match (r.worst_rebound_error, r.worst_injection_error) {
+                (Some(reb), Some(inj)) => format!(" worst {reb:.2e} {inj:.2e}"),
+                _ => String::new(),
+            },
+            if r.frontier { " frontier" } else { "" },
+            if r.default { " (default)" } else { "" }
+        );
+    }
+    for r in refused {
+        s += &format!(
+            "{:9} {:4} {:.2e}  refused: {}\n",
+            r.stepper,
+            r.n,
+            r.dt.unwrap_or(f64::NAN),
+            r.reason
+        );
+    }
+    s
 }
 
 #[derive(Args)]

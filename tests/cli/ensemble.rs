@@ -82,6 +82,57 @@ fn members_are_numbered_replicate_slowest_and_more_replicates_append() {
     assert_eq!(two.axes, ["kicks.fraction", "seed"]);
 }
 
+/// The rows of a CSV table without its `wall_seconds` column.
+fn without_wall_seconds(table: &[u8]) -> Vec<Vec<String>> {
+    let mut r = csv::Reader::from_reader(table);
+    let col = r
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == "wall_seconds")
+        .unwrap();
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            rec.iter()
+                .enumerate()
+                .filter(|(i, _)| *i != col)
+                .map(|(_, s)| s.to_string())
+                .collect()
+        })
+        .collect()
+}
+
+/// The same files with the same bytes, but the members' wall times and merged.csv's
+/// wall_seconds column.
+fn assert_same_but_wall_times(
+    got: &BTreeMap<String, Vec<u8>>,
+    reference: &BTreeMap<String, Vec<u8>>,
+    case: &str,
+) {
+    assert_eq!(
+        got.keys().collect::<Vec<_>>(),
+        reference.keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in reference {
+        if name.ends_with("member.json") {
+            assert_eq!(
+                manifest_without_wall(&got[name]),
+                manifest_without_wall(bytes),
+                "{name}"
+            );
+        } else if name == "merged.csv" {
+            assert_eq!(
+                without_wall_seconds(&got[name]),
+                without_wall_seconds(bytes),
+                "{case}"
+            );
+        } else {
+            assert!(got[name] == *bytes, "{case}: {name} differs");
+        }
+    }
+}
+
 #[test]
 fn shards_merge_into_the_unsharded_run_byte_for_byte() {
     let d = fresh_dir("shards");
@@ -120,44 +171,7 @@ fn shards_merge_into_the_unsharded_run_byte_for_byte() {
             assert!(ran.iter().all(|&i| i % n == k), "{ran:?}");
         }
         ok_stdout(&["merge", out.to_str().unwrap()]);
-        let got = files(&out);
-        assert_eq!(
-            got.keys().collect::<Vec<_>>(),
-            reference.keys().collect::<Vec<_>>()
-        );
-        for (name, bytes) in &reference {
-            if name.ends_with("member.json") {
-                assert_eq!(
-                    manifest_without_wall(&got[name]),
-                    manifest_without_wall(bytes),
-                    "{name}"
-                );
-            } else if name == "merged.csv" {
-                // Equal except the wall_seconds column.
-                let strip = |b: &[u8]| -> Vec<Vec<String>> {
-                    let mut r = csv::Reader::from_reader(b);
-                    let col = r
-                        .headers()
-                        .unwrap()
-                        .iter()
-                        .position(|h| h == "wall_seconds")
-                        .unwrap();
-                    r.records()
-                        .map(|rec| {
-                            let rec = rec.unwrap();
-                            rec.iter()
-                                .enumerate()
-                                .filter(|(i, _)| *i != col)
-                                .map(|(_, s)| s.to_string())
-                                .collect()
-                        })
-                        .collect()
-                };
-                assert_eq!(strip(&got[name]), strip(bytes), "N = {n}");
-            } else {
-                assert!(got[name] == *bytes, "N = {n}: {name} differs");
-            }
-        }
+        assert_same_but_wall_times(&files(&out), &reference, &format!("N = {n}"));
     }
     // The merged table: a row per member, its parameters, and statistics that moved.
     let merged = String::from_utf8(reference["merged.csv"].clone()).unwrap();
@@ -284,16 +298,12 @@ fn a_killed_member_is_redone_and_complete_ones_are_not() {
 }
 
 #[test]
-fn bad_plans_shards_and_directories_are_refused_and_nothing_complete_is_lost() {
-    let d = fresh_dir("bad");
-    let write = |name: &str, text: &str| {
-        let p = d.join(name);
-        std::fs::write(&p, text).unwrap();
-        p.to_string_lossy().into_owned()
-    };
+fn bad_plans_and_shards_are_refused_and_nothing_is_written() {
+    let d = fresh_dir("bad-plans");
+    let write = |name: &str, text: &str| write_plan(&d, name, text);
     let out = d.join("out");
     let out_s = out.to_str().unwrap();
-    let base = format!("scene = \"{FIG1A}\"\n[set]\nduration = 0.5\nfidelity = \"restitution\"\n");
+    let base = short_fig1a_plan();
     let unknown = write(
         "unknown.toml",
         &format!("{base}[grid]\n\"kicks.fractoin\" = [0.1, 0.2]\n"),
@@ -327,6 +337,31 @@ fn bad_plans_shards_and_directories_are_refused_and_nothing_complete_is_lost() {
         assert!(e.contains("--shard") && e.contains("K/N"), "{e}");
     }
     assert!(!out.exists(), "nothing written on refused input");
+}
+
+/// The head of a plan of 0.5 s restitution-level runs of the Fig. 1a scene.
+fn short_fig1a_plan() -> String {
+    format!("scene = \"{FIG1A}\"\n[set]\nduration = 0.5\nfidelity = \"restitution\"\n")
+}
+
+/// Writes `text` to the plan `name` in `d`; returns its path.
+fn write_plan(d: &Path, name: &str, text: &str) -> String {
+    let p = d.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+#[test]
+fn changed_plans_and_bad_members_are_refused_and_nothing_complete_is_lost() {
+    let d = fresh_dir("bad");
+    let write = |name: &str, text: &str| write_plan(&d, name, text);
+    let out = d.join("out");
+    let out_s = out.to_str().unwrap();
+    let base = short_fig1a_plan();
+    let good = write(
+        "good.toml",
+        &format!("{base}[grid]\n\"kicks.fraction\" = [0.1, 0.2]\n"),
+    );
     ok_stdout(&["ensemble", &good, "--out", out_s]);
     ok_stdout(&["merge", out_s]);
     let complete = files(&out);

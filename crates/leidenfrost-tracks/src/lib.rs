@@ -653,10 +653,8 @@ impl TrackStats {
 
     /// The distance of each statistic between `self` and `other`.
     pub fn distance(&self, other: &TrackStats) -> StatsDistance {
-        let relative = |a: f64, b: f64| {
-            let m = 0.5 * (a.abs() + b.abs());
-            if m > 0.0 { (a - b).abs() / m } else { 0.0 }
-        };
+        let (d, e) = (&self.displacements, &other.displacements);
+        let (s, t) = (&self.structure, &other.structure);
         StatsDistance {
             speed_ks: velocity::ks_statistic(&self.speed.sorted, &other.speed.sorted),
             msd_log_rms: rms_common(
@@ -666,25 +664,20 @@ impl TrackStats {
                 &other.msd.msd,
                 |a, b| (a > 0.0 && b > 0.0).then(|| a.ln() - b.ln()),
             ),
-            vacf_rms: rms_common(
+            vacf_rms: difference_rms(
                 &self.vacf.lag_time,
                 &self.vacf.normalized,
                 &other.vacf.lag_time,
                 &other.vacf.normalized,
-                |a, b| Some(a - b),
             ),
-            pair_correlation_rms: rms_common(
+            pair_correlation_rms: difference_rms(
                 &self.pair_correlation.r,
                 &self.pair_correlation.g,
                 &other.pair_correlation.r,
                 &other.pair_correlation.g,
-                |a, b| Some(a - b),
             ),
             contact_rate_relative: relative(self.contact_rate, other.contact_rate),
-            wall_fraction_difference: match (self.wall_fraction, other.wall_fraction) {
-                (Some(a), Some(b)) => Some((a - b).abs()),
-                _ => None,
-            },
+            wall_fraction_difference: absolute_difference(self.wall_fraction, other.wall_fraction),
             persistence_time_relative: match (
                 self.vacf.persistence_time,
                 other.vacf.persistence_time,
@@ -692,80 +685,81 @@ impl TrackStats {
                 (Some(a), Some(b)) => Some(relative(a, b)),
                 _ => None,
             },
-            self_scattering_rms: {
-                let (a, b) = (
-                    &self.displacements.self_scattering,
-                    &other.displacements.self_scattering,
-                );
-                match (a.fs.first(), b.fs.first()) {
-                    (Some(fa), Some(fb)) if a.wavenumbers[0] == b.wavenumbers[0] => {
-                        rms_common(&a.lag_time, fa, &b.lag_time, fb, |x, y| Some(x - y))
-                    }
-                    _ => f64::NAN,
-                }
-            },
+            self_scattering_rms: first_self_scattering_rms(&d.self_scattering, &e.self_scattering),
             relaxation_time_relative: match (
-                self.displacements.self_scattering.relaxation_time.first(),
-                other.displacements.self_scattering.relaxation_time.first(),
+                d.self_scattering.relaxation_time.first(),
+                e.self_scattering.relaxation_time.first(),
             ) {
                 (Some(Some(a)), Some(Some(b))) => Some(relative(*a, *b)),
                 _ => None,
             },
-            non_gaussian_rms: rms_common(
-                &self.displacements.non_gaussian.lag_time,
-                &self.displacements.non_gaussian.alpha2,
-                &other.displacements.non_gaussian.lag_time,
-                &other.displacements.non_gaussian.alpha2,
-                |a, b| Some(a - b),
+            non_gaussian_rms: difference_rms(
+                &d.non_gaussian.lag_time,
+                &d.non_gaussian.alpha2,
+                &e.non_gaussian.lag_time,
+                &e.non_gaussian.alpha2,
             ),
-            kurtosis_difference: {
-                let k = |s: &TrackStats| {
-                    0.5 * (s.velocity_components.kurtosis[0] + s.velocity_components.kurtosis[1])
-                };
-                (k(self) - k(other)).abs()
-            },
-            structure_factor_rms: rms_common(
-                &self.structure.structure_factor.k,
-                &self.structure.structure_factor.s,
-                &other.structure.structure_factor.k,
-                &other.structure.structure_factor.s,
-                |a, b| Some(a - b),
+            kurtosis_difference: (self.mean_kurtosis() - other.mean_kurtosis()).abs(),
+            structure_factor_rms: difference_rms(
+                &s.structure_factor.k,
+                &s.structure_factor.s,
+                &t.structure_factor.k,
+                &t.structure_factor.s,
             ),
-            hexatic_difference: (self.structure.hexatic.global - other.structure.hexatic.global)
-                .abs(),
-            g6_rms: rms_common(
-                &self.structure.hexatic.r,
-                &self.structure.hexatic.g6,
-                &other.structure.hexatic.r,
-                &other.structure.hexatic.g6,
-                |a, b| Some(a - b),
+            hexatic_difference: (s.hexatic.global - t.hexatic.global).abs(),
+            g6_rms: difference_rms(&s.hexatic.r, &s.hexatic.g6, &t.hexatic.r, &t.hexatic.g6),
+            cluster_size_relative: relative(s.clusters.mean_size, t.clusters.mean_size),
+            number_fluctuation_exponent_difference: absolute_difference(
+                s.number_fluctuations.exponent,
+                t.number_fluctuations.exponent,
             ),
-            cluster_size_relative: relative(
-                self.structure.clusters.mean_size,
-                other.structure.clusters.mean_size,
+            velocity_correlation_rms: difference_rms(
+                &s.velocity.r,
+                &s.velocity.cvv,
+                &t.velocity.r,
+                &t.velocity.cvv,
             ),
-            number_fluctuation_exponent_difference: match (
-                self.structure.number_fluctuations.exponent,
-                other.structure.number_fluctuations.exponent,
-            ) {
-                (Some(a), Some(b)) => Some((a - b).abs()),
-                _ => None,
-            },
-            velocity_correlation_rms: rms_common(
-                &self.structure.velocity.r,
-                &self.structure.velocity.cvv,
-                &other.structure.velocity.r,
-                &other.structure.velocity.cvv,
-                |a, b| Some(a - b),
-            ),
-            polar_order_difference: (self.structure.velocity.polar_order
-                - other.structure.velocity.polar_order)
-                .abs(),
+            polar_order_difference: (s.velocity.polar_order - t.velocity.polar_order).abs(),
             free_time_relative: relative(
                 self.collisions.mean_free_time,
                 other.collisions.mean_free_time,
             ),
         }
+    }
+
+    /// The kurtosis of the velocity components, averaged over x and y.
+    fn mean_kurtosis(&self) -> f64 {
+        0.5 * (self.velocity_components.kurtosis[0] + self.velocity_components.kurtosis[1])
+    }
+}
+
+/// |a − b| over their mean magnitude; 0 when both are 0.
+fn relative(a: f64, b: f64) -> f64 {
+    let m = 0.5 * (a.abs() + b.abs());
+    if m > 0.0 { (a - b).abs() / m } else { 0.0 }
+}
+
+/// |a − b| where both exist.
+fn absolute_difference(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some((a - b).abs()),
+        _ => None,
+    }
+}
+
+/// The RMS difference of two series over their common abscissae (see [`rms_common`]).
+fn difference_rms(xa: &[f64], ya: &[f64], xb: &[f64], yb: &[f64]) -> f64 {
+    rms_common(xa, ya, xb, yb, |a, b| Some(a - b))
+}
+
+/// The RMS difference of F_s(k, t) at the first wavenumber, NaN unless both have it and it is
+/// the same.
+fn first_self_scattering_rms(a: &motion::SelfScattering, b: &motion::SelfScattering) -> f64 {
+    match (a.fs.first(), b.fs.first()) {
+        (Some(fa), Some(fb)) if a.wavenumbers[0] == b.wavenumbers[0] => {
+            difference_rms(&a.lag_time, fa, &b.lag_time, fb)
+        }
+        _ => f64::NAN,
     }
 }
 

@@ -152,30 +152,9 @@ pub fn displacements(
         .map(|t| dense(&t.frames, &t.x, &t.y))
         .collect();
     let lags = reported_lags(max_lag);
-    let nk = wavenumbers.len();
-    let moments: Vec<Moments> = lags
-        .par_iter()
-        .map(|&lag| {
-            tracks
-                .iter()
-                .map(|pos| {
-                    let mut m = Moments::zero(nk);
-                    each_displacement(pos, lag, |dx, dy| {
-                        let r2 = dx * dx + dy * dy;
-                        m.n += 1;
-                        m.r2 += r2;
-                        m.r4 += r2 * r2;
-                        for (s, k) in m.fs.iter_mut().zip(wavenumbers) {
-                            *s += 0.5 * ((k * dx).cos() + (k * dy).cos());
-                        }
-                    });
-                    m
-                })
-                .fold(Moments::zero(nk), Moments::add)
-        })
-        .collect();
+    let moments = displacement_moments(&tracks, &lags, wavenumbers);
     let lag_time: Vec<f64> = lags.iter().map(|&m| m as f64 * dt).collect();
-    let fs: Vec<Vec<f64>> = (0..nk)
+    let fs: Vec<Vec<f64>> = (0..wavenumbers.len())
         .map(|k| {
             moments
                 .iter()
@@ -201,7 +180,60 @@ pub fn displacements(
             }
         })
         .collect();
-    // G_s at the chosen lags, each binned to 4 RMS displacements.
+    Displacements {
+        self_scattering: SelfScattering {
+            wavenumbers: wavenumbers.to_vec(),
+            lag_time: lag_time.clone(),
+            fs,
+            relaxation_time,
+        },
+        non_gaussian: NonGaussian {
+            lag_time,
+            alpha2,
+            displacements: moments.iter().map(|m| m.n).collect(),
+        },
+        van_hove: van_hove(&tracks, max_lag, van_hove_lags, dt),
+    }
+}
+
+/// The moments of the displacements of the dense `tracks` at each of `lags` [frames]: their
+/// count, Σr², Σr⁴ and Σ cos-averages at each of `wavenumbers` [1/m].
+fn displacement_moments(
+    tracks: &[Vec<(f64, f64)>],
+    lags: &[usize],
+    wavenumbers: &[f64],
+) -> Vec<Moments> {
+    let nk = wavenumbers.len();
+    lags.par_iter()
+        .map(|&lag| {
+            tracks
+                .iter()
+                .map(|pos| {
+                    let mut m = Moments::zero(nk);
+                    each_displacement(pos, lag, |dx, dy| {
+                        let r2 = dx * dx + dy * dy;
+                        m.n += 1;
+                        m.r2 += r2;
+                        m.r4 += r2 * r2;
+                        for (s, k) in m.fs.iter_mut().zip(wavenumbers) {
+                            *s += 0.5 * ((k * dx).cos() + (k * dy).cos());
+                        }
+                    });
+                    m
+                })
+                .fold(Moments::zero(nk), Moments::add)
+        })
+        .collect()
+}
+
+/// G_s of the dense `tracks` at `van_hove_lags` [frames] in 1..=`max_lag` (frame interval `dt`
+/// [s]), each binned to 4 RMS displacements; lags without displacement are left out.
+fn van_hove(
+    tracks: &[Vec<(f64, f64)>],
+    max_lag: usize,
+    van_hove_lags: &[usize],
+    dt: f64,
+) -> VanHove {
     let mut vh_lags: Vec<usize> = van_hove_lags
         .iter()
         .copied()
@@ -217,7 +249,7 @@ pub fn displacements(
     };
     for &lag in &vh_lags {
         let (mut n, mut r2) = (0u64, 0.0);
-        for pos in &tracks {
+        for pos in tracks {
             each_displacement(pos, lag, |dx, dy| {
                 n += 1;
                 r2 += dx * dx + dy * dy;
@@ -259,20 +291,7 @@ pub fn displacements(
                 .collect(),
         );
     }
-    Displacements {
-        self_scattering: SelfScattering {
-            wavenumbers: wavenumbers.to_vec(),
-            lag_time: lag_time.clone(),
-            fs,
-            relaxation_time,
-        },
-        non_gaussian: NonGaussian {
-            lag_time,
-            alpha2,
-            displacements: moments.iter().map(|m| m.n).collect(),
-        },
-        van_hove,
-    }
+    van_hove
 }
 
 /// Where `f` first falls to 1/e, interpolated linearly in ln f between the lags around it.

@@ -80,6 +80,19 @@ struct Row {
     y: f64,
 }
 
+/// The columns a header names: the format they make and where each needed column is.
+struct Columns {
+    format: Format,
+    /// `frame` (trackpy) or `t` (native).
+    when_name: &'static str,
+    /// `particle` (trackpy) or `id` (native).
+    id_name: &'static str,
+    when: usize,
+    id: usize,
+    x: usize,
+    y: usize,
+}
+
 /// Parses a tracks CSV from `bytes`; `source` names it in messages.
 pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks, Format)> {
     let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
@@ -88,6 +101,51 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
         .flexible(false)
         .trim(csv::Trim::All)
         .from_reader(bytes);
+    let columns = header_columns(&mut reader, source)?;
+    let format = columns.format;
+    units.validate()?;
+    if format == Format::Trackpy {
+        require_trackpy_units(units, source)?;
+    }
+    let mut rows = read_rows(&mut reader, source, &columns)?;
+    if rows.is_empty() {
+        return Err(Error::invalid(
+            source,
+            "a header and no data rows",
+            "one row per particle and frame after the header",
+        ));
+    }
+    let (frame_interval, frame_of): (f64, Box<dyn Fn(f64) -> f64>) = match format {
+        Format::Trackpy => {
+            let fps = units.fps.unwrap_or(1.0);
+            (1.0 / fps, Box::new(|f: f64| f))
+        }
+        Format::Native => {
+            let dt = match units.fps {
+                Some(fps) => 1.0 / fps,
+                None => native_frame_interval(&rows, source)?,
+            };
+            (dt, Box::new(move |t: f64| (t / dt).round()))
+        }
+    };
+    check_frame_span(&rows, source, &columns, frame_interval, &frame_of)?;
+    rows.sort_by(|a, b| {
+        (a.particle, a.when)
+            .partial_cmp(&(b.particle, b.when))
+            .expect("finite")
+    });
+    let tracks = tracks_of(&rows, source, &columns, units, &frame_of)?;
+    Ok((
+        Tracks {
+            frame_interval,
+            tracks,
+        },
+        format,
+    ))
+}
+
+/// The header's columns: each named once, the format they name and its four columns.
+fn header_columns(reader: &mut csv::Reader<&[u8]>, source: &str) -> Result<Columns> {
     let header = reader
         .byte_headers()
         .map_err(|e| csv_error(source, e))?
@@ -136,34 +194,47 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
             )
         })
     };
-    let (i_when, i_id, i_x, i_y) = (
-        column(when_name)?,
-        column(id_name)?,
-        column("x")?,
-        column("y")?,
-    );
-    units.validate()?;
-    if format == Format::Trackpy {
-        if units.metres_per_pixel.is_none() {
-            return Err(Error::key(
-                "metres_per_pixel",
-                "(not given)",
-                &format!(
-                    "a positive number of metres per pixel: {source}'s positions are trackpy's, \
-                     in pixels"
-                ),
-            ));
-        }
-        if units.fps.is_none() {
-            return Err(Error::key(
-                "fps",
-                "(not given)",
-                &format!(
-                    "a positive frame rate [1/s]: {source}'s frames are trackpy's, video frames"
-                ),
-            ));
-        }
+    Ok(Columns {
+        format,
+        when_name,
+        id_name,
+        when: column(when_name)?,
+        id: column(id_name)?,
+        x: column("x")?,
+        y: column("y")?,
+    })
+}
+
+/// trackpy's pixels and frames need the metres per pixel and the frame rate.
+fn require_trackpy_units(units: &Units, source: &str) -> Result<()> {
+    if units.metres_per_pixel.is_none() {
+        return Err(Error::key(
+            "metres_per_pixel",
+            "(not given)",
+            &format!(
+                "a positive number of metres per pixel: {source}'s positions are trackpy's, \
+                 in pixels"
+            ),
+        ));
     }
+    if units.fps.is_none() {
+        return Err(Error::key(
+            "fps",
+            "(not given)",
+            &format!("a positive frame rate [1/s]: {source}'s frames are trackpy's, video frames"),
+        ));
+    }
+    Ok(())
+}
+
+/// The data rows, each cell a finite number, ids whole, frames whole and times not negative.
+fn read_rows(reader: &mut csv::Reader<&[u8]>, source: &str, columns: &Columns) -> Result<Vec<Row>> {
+    let Columns {
+        format,
+        when_name,
+        id_name,
+        ..
+    } = *columns;
     let mut rows: Vec<Row> = Vec::new();
     let mut record = csv::ByteRecord::new();
     loop {
@@ -199,8 +270,12 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
             }
             Ok(v as i64)
         };
-        let when = cell(i_when, when_name)?;
-        let particle = whole(cell(i_id, id_name)?, id_name, "a whole-number particle id")?;
+        let when = cell(columns.when, when_name)?;
+        let particle = whole(
+            cell(columns.id, id_name)?,
+            id_name,
+            "a whole-number particle id",
+        )?;
         if format == Format::Trackpy {
             whole(when, "frame", "a whole frame number >= 0")?;
         }
@@ -219,51 +294,42 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
             line,
             particle,
             when,
-            x: cell(i_x, "x")?,
-            y: cell(i_y, "y")?,
+            x: cell(columns.x, "x")?,
+            y: cell(columns.y, "y")?,
         });
     }
-    if rows.is_empty() {
+    Ok(rows)
+}
+
+/// A native file's frame interval when none is given: the median step between successive
+/// times [s], within 1e-9 s to 1e9 s.
+fn native_frame_interval(rows: &[Row], source: &str) -> Result<f64> {
+    let step = median_step(rows).ok_or_else(|| {
+        Error::invalid(
+            &format!("{source}: column t"),
+            "a single time",
+            "at least two distinct times (frames)",
+        )
+    })?;
+    if !(1e-9..=1e9).contains(&step) {
         return Err(Error::invalid(
-            source,
-            "a header and no data rows",
-            "one row per particle and frame after the header",
+            &format!("{source}: column t"),
+            format!("a median step of {step:e} s between successive times"),
+            "successive times (frames) 1e-9 s to 1e9 s apart",
         ));
     }
-    let (frame_interval, frame_of): (f64, Box<dyn Fn(f64) -> f64>) = match format {
-        Format::Trackpy => {
-            let fps = units.fps.unwrap_or(1.0);
-            (1.0 / fps, Box::new(|f: f64| f))
-        }
-        Format::Native => {
-            let dt = match units.fps {
-                Some(fps) => 1.0 / fps,
-                None => {
-                    let step = median_step(&rows).ok_or_else(|| {
-                        Error::invalid(
-                            &format!("{source}: column t"),
-                            "a single time",
-                            "at least two distinct times (frames)",
-                        )
-                    })?;
-                    if !(1e-9..=1e9).contains(&step) {
-                        return Err(Error::invalid(
-                            &format!("{source}: column t"),
-                            format!("a median step of {step:e} s between successive times"),
-                            "successive times (frames) 1e-9 s to 1e9 s apart",
-                        ));
-                    }
-                    step
-                }
-            };
-            (dt, Box::new(move |t: f64| (t / dt).round()))
-        }
-    };
-    let (scale, origin) = match format {
-        Format::Trackpy => (units.metres_per_pixel.unwrap_or(1.0), units.origin_px),
-        Format::Native => (1.0, (0.0, 0.0)),
-    };
-    // The span of frames sizes the statistics' arrays: bounded before any is made.
+    Ok(step)
+}
+
+/// The span of frames sizes the statistics' arrays: bounded before any is made.
+fn check_frame_span(
+    rows: &[Row],
+    source: &str,
+    columns: &Columns,
+    frame_interval: f64,
+    frame_of: &dyn Fn(f64) -> f64,
+) -> Result<()> {
+    let (format, when_name) = (columns.format, columns.when_name);
     let (first, last) = rows.iter().fold((&rows[0], &rows[0]), |(a, b), r| {
         (
             if r.when < a.when { r } else { a },
@@ -294,14 +360,26 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
             ),
         ));
     }
-    rows.sort_by(|a, b| {
-        (a.particle, a.when)
-            .partial_cmp(&(b.particle, b.when))
-            .expect("finite")
-    });
+    Ok(())
+}
+
+/// The tracks of `rows` sorted by particle and time, positions in metres (trackpy's pixels
+/// about the origin pixel, y up), each particle at most once a frame.
+fn tracks_of(
+    rows: &[Row],
+    source: &str,
+    columns: &Columns,
+    units: &Units,
+    frame_of: &dyn Fn(f64) -> f64,
+) -> Result<Vec<Track>> {
+    let (format, when_name) = (columns.format, columns.when_name);
+    let (scale, origin) = match format {
+        Format::Trackpy => (units.metres_per_pixel.unwrap_or(1.0), units.origin_px),
+        Format::Native => (1.0, (0.0, 0.0)),
+    };
     let mut tracks: Vec<Track> = Vec::new();
     let mut last_line = 0;
-    for r in &rows {
+    for r in rows {
         let f = frame_of(r.when) as i64;
         let (x, y) = match format {
             Format::Trackpy => ((r.x - origin.0) * scale, (origin.1 - r.y) * scale),
@@ -349,13 +427,7 @@ pub fn parse_tracks(bytes: &[u8], source: &str, units: &Units) -> Result<(Tracks
         }
         last_line = r.line;
     }
-    Ok((
-        Tracks {
-            frame_interval,
-            tracks,
-        },
-        format,
-    ))
+    Ok(tracks)
 }
 
 /// The median positive step between successive distinct times [s].

@@ -629,6 +629,112 @@ impl Sums {
     }
 }
 
+impl Sums {
+    /// Adds a frame's bond order ψ₆ (global and local) and its correlation g₆ over pairs
+    /// within the cutoff.
+    fn add_hexatic(&mut self, pts: &[(f64, f64)], o: &StructureOptions, r_bins: usize) {
+        let psi = psi6(pts);
+        let (mut gre, mut gim, mut loc, mut m) = (0.0, 0.0, 0.0, 0u64);
+        for p in &psi {
+            if p.0.is_finite() {
+                gre += p.0;
+                gim += p.1;
+                loc += p.0.hypot(p.1);
+                m += 1;
+            }
+        }
+        if m > 0 {
+            self.psi_global = gre.hypot(gim) / m as f64;
+            self.psi_local = (loc, m);
+            near_pairs(pts, o.cutoff, |i, j, d| {
+                if i < j && psi[i].0.is_finite() && psi[j].0.is_finite() {
+                    let b = ((d / o.bin) as usize).min(r_bins - 1);
+                    self.g6[b].0 += psi[i].0 * psi[j].0 + psi[i].1 * psi[j].1;
+                    self.g6[b].1 += 1;
+                }
+            });
+        }
+    }
+
+    /// Adds a frame's cluster sizes (neighbours within `distance` [m]) and its largest
+    /// cluster's share of the spheres.
+    fn add_clusters(&mut self, pts: &[(f64, f64)], distance: f64) {
+        let sizes = cluster_sizes(pts, distance);
+        let big = sizes.iter().copied().max().unwrap_or(0);
+        self.clusters = vec![0; big];
+        for c in sizes {
+            self.clusters[c - 1] += 1;
+        }
+        self.largest = big as f64 / pts.len() as f64;
+    }
+
+    /// Adds a frame's mean squared speed, polar order and velocity correlation C_vv over pairs
+    /// within the cutoff.
+    fn add_velocities(&mut self, fv: &FrameVelocities, o: &StructureOptions, r_bins: usize) {
+        let v = &fv.velocities;
+        if v.is_empty() {
+            return;
+        }
+        let (mut px, mut py, mut moving) = (0.0, 0.0, 0u64);
+        for &(vx, vy) in v {
+            let sp = vx.hypot(vy);
+            self.v2.0 += vx * vx + vy * vy;
+            self.v2.1 += 1;
+            if sp > 0.0 {
+                px += vx / sp;
+                py += vy / sp;
+                moving += 1;
+            }
+        }
+        if moving > 0 {
+            self.polar = (px.hypot(py) / moving as f64, 1);
+        }
+        near_pairs(&fv.points, o.cutoff, |i, j, d| {
+            if i < j {
+                let b = ((d / o.bin) as usize).min(r_bins - 1);
+                self.cvv[b].0 += v[i].0 * v[j].0 + v[i].1 * v[j].1;
+                self.cvv[b].1 += 1;
+            }
+        });
+    }
+}
+
+/// The cluster-size distribution from the summed counts (`counts[s - 1]` clusters of `s`
+/// spheres), with `largest_fraction` already averaged over frames.
+fn clusters(counts: &[u64], distance: f64, largest_fraction: f64) -> Clusters {
+    let clusters_total: u64 = counts.iter().sum();
+    let spheres: f64 = counts
+        .iter()
+        .enumerate()
+        .map(|(s, &n)| (s + 1) as f64 * n as f64)
+        .sum();
+    let spheres2: f64 = counts
+        .iter()
+        .enumerate()
+        .map(|(s, &n)| ((s + 1) as f64).powi(2) * n as f64)
+        .sum();
+    Clusters {
+        distance,
+        size: (1..=counts.len()).collect(),
+        fraction: counts
+            .iter()
+            .map(|&n| {
+                if clusters_total > 0 {
+                    n as f64 / clusters_total as f64
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect(),
+        mean_size: if spheres > 0.0 {
+            spheres2 / spheres
+        } else {
+            f64::NAN
+        },
+        largest_fraction,
+    }
+}
+
 /// The frames used: up to `most`, evenly spaced, each with the next frame when it follows
 /// directly (for velocities).
 fn chosen(frames: &[Frame], most: usize) -> Vec<usize> {
@@ -665,61 +771,12 @@ pub fn structure(
             }
             s.frames = 1;
             s.sk = structure_factor_frame(pts, region, o.k_max, k_bins);
-            let psi = psi6(pts);
-            let (mut gre, mut gim, mut loc, mut m) = (0.0, 0.0, 0.0, 0u64);
-            for p in &psi {
-                if p.0.is_finite() {
-                    gre += p.0;
-                    gim += p.1;
-                    loc += p.0.hypot(p.1);
-                    m += 1;
-                }
-            }
-            if m > 0 {
-                s.psi_global = gre.hypot(gim) / m as f64;
-                s.psi_local = (loc, m);
-                near_pairs(pts, o.cutoff, |i, j, d| {
-                    if i < j && psi[i].0.is_finite() && psi[j].0.is_finite() {
-                        let b = ((d / o.bin) as usize).min(r_bins - 1);
-                        s.g6[b].0 += psi[i].0 * psi[j].0 + psi[i].1 * psi[j].1;
-                        s.g6[b].1 += 1;
-                    }
-                });
-            }
-            let sizes = cluster_sizes(pts, o.cluster_distance);
-            let big = sizes.iter().copied().max().unwrap_or(0);
-            s.clusters = vec![0; big];
-            for c in sizes {
-                s.clusters[c - 1] += 1;
-            }
-            s.largest = big as f64 / pts.len() as f64;
+            s.add_hexatic(pts, o, r_bins);
+            s.add_clusters(pts, o.cluster_distance);
             s.boxes = count_boxes(pts, square, &qs);
             if let Some(next) = frames.get(f + 1).filter(|n| n.frame == frame.frame + 1) {
                 let fv = frame_velocities(frame, next, frame_interval, &mut Vec::new());
-                let v = &fv.velocities;
-                if !v.is_empty() {
-                    let (mut px, mut py, mut moving) = (0.0, 0.0, 0u64);
-                    for &(vx, vy) in v {
-                        let sp = vx.hypot(vy);
-                        s.v2.0 += vx * vx + vy * vy;
-                        s.v2.1 += 1;
-                        if sp > 0.0 {
-                            px += vx / sp;
-                            py += vy / sp;
-                            moving += 1;
-                        }
-                    }
-                    if moving > 0 {
-                        s.polar = (px.hypot(py) / moving as f64, 1);
-                    }
-                    near_pairs(&fv.points, o.cutoff, |i, j, d| {
-                        if i < j {
-                            let b = ((d / o.bin) as usize).min(r_bins - 1);
-                            s.cvv[b].0 += v[i].0 * v[j].0 + v[i].1 * v[j].1;
-                            s.cvv[b].1 += 1;
-                        }
-                    });
-                }
+                s.add_velocities(&fv, o, r_bins);
             }
             s
         })
@@ -734,19 +791,6 @@ pub fn structure(
     };
     let width = o.k_max / k_bins as f64;
     let r: Vec<f64> = (0..r_bins).map(|k| (k as f64 + 0.5) * o.bin).collect();
-    let clusters_total: u64 = sums.clusters.iter().sum();
-    let spheres: f64 = sums
-        .clusters
-        .iter()
-        .enumerate()
-        .map(|(s, &n)| (s + 1) as f64 * n as f64)
-        .sum();
-    let spheres2: f64 = sums
-        .clusters
-        .iter()
-        .enumerate()
-        .map(|(s, &n)| ((s + 1) as f64).powi(2) * n as f64)
-        .sum();
     let v2 = ratio(sums.v2);
     Structure {
         frames: sums.frames,
@@ -765,27 +809,7 @@ pub fn structure(
             r: r.clone(),
             g6: sums.g6.iter().map(|&p| ratio(p)).collect(),
         },
-        clusters: Clusters {
-            distance: o.cluster_distance,
-            size: (1..=sums.clusters.len()).collect(),
-            fraction: sums
-                .clusters
-                .iter()
-                .map(|&n| {
-                    if clusters_total > 0 {
-                        n as f64 / clusters_total as f64
-                    } else {
-                        f64::NAN
-                    }
-                })
-                .collect(),
-            mean_size: if spheres > 0.0 {
-                spheres2 / spheres
-            } else {
-                f64::NAN
-            },
-            largest_fraction: per_frame(sums.largest),
-        },
+        clusters: clusters(&sums.clusters, o.cluster_distance, per_frame(sums.largest)),
         number_fluctuations: number_fluctuations(&sums.boxes, &qs, square.2),
         velocity: VelocityCorrelation {
             r,

@@ -703,91 +703,13 @@ fn csv_case() -> impl Strategy<Value = CsvCase> {
             (crlf, bom, quote, seed),
         )| {
             let mut rng = Rng::new(seed);
-            let mut header: Vec<String> = if native {
-                ["t", "id", "x", "y", "z"].map(String::from).to_vec()
-            } else {
-                ["frame", "particle", "x", "y"].map(String::from).to_vec()
-            };
-            let mut rows: Vec<Vec<String>> = Vec::new();
-            for f in 0..frames {
-                for p in 0..particles {
-                    let when = if native {
-                        format!("{}", f as f64 * 0.01)
-                    } else {
-                        f.to_string()
-                    };
-                    let mut r = vec![
-                        when,
-                        p.to_string(),
-                        format!("{:.3}", rng.uniform(0.0, 200.0)),
-                        format!("{:.3}", rng.uniform(0.0, 200.0)),
-                    ];
-                    if native {
-                        r[2] = format!("{:.5}", rng.uniform(-0.1, 0.1));
-                        r[3] = format!("{:.5}", rng.uniform(-0.1, 0.1));
-                        r.push("0".into());
-                    }
-                    rows.push(r);
-                }
-            }
+            let (mut header, mut rows) = clean_table(native, particles, frames, &mut rng);
             let mut ragged = false;
             for op in ops {
                 if header.len() < 2 {
                     break;
                 }
-                let c = rng.below(0, header.len());
-                match op {
-                    // Drop a column.
-                    0 => {
-                        header.remove(c);
-                        rows.iter_mut().for_each(|r| {
-                            r.remove(c);
-                        });
-                    }
-                    // Repeat a column.
-                    1 => {
-                        header.push(header[c].clone());
-                        rows.iter_mut().for_each(|r| r.push(r[c].clone()));
-                    }
-                    // Swap two columns.
-                    2 => {
-                        let e = rng.below(0, header.len());
-                        header.swap(c, e);
-                        rows.iter_mut().for_each(|r| r.swap(c, e));
-                    }
-                    // An unknown column, or pandas' unnamed index.
-                    3 | 4 => {
-                        header.insert(
-                            0,
-                            if op == 3 {
-                                "mass".into()
-                            } else {
-                                String::new()
-                            },
-                        );
-                        for (k, r) in rows.iter_mut().enumerate() {
-                            r.insert(0, k.to_string());
-                        }
-                    }
-                    // A ragged row (made at the end).
-                    5 => ragged = true,
-                    // Rows shuffled.
-                    6 => {
-                        for i in (1..rows.len()).rev() {
-                            let j = rng.below(0, i + 1);
-                            rows.swap(i, j);
-                        }
-                    }
-                    // A huge particle id.
-                    _ => {
-                        if let Some(r) = rows.first_mut() {
-                            let k = header.iter().position(|h| h == "particle" || h == "id");
-                            if let Some(k) = k.filter(|&k| k < r.len()) {
-                                r[k] = "9000000000000000".into();
-                            }
-                        }
-                    }
-                }
+                ragged |= mangle(op, &mut header, &mut rows, &mut rng);
             }
             if ragged && let Some(r) = rows.last_mut() {
                 r.pop();
@@ -801,32 +723,140 @@ fn csv_case() -> impl Strategy<Value = CsvCase> {
                     r[c] = NUMBERS[v].to_string();
                 }
             }
-            let end = if crlf { "\r\n" } else { "\n" };
-            let field = |s: &String| {
-                if quote && !s.starts_with('"') {
-                    format!("\"{s}\"")
-                } else {
-                    s.clone()
-                }
-            };
-            let mut text = String::new();
-            if bom {
-                text.push('\u{feff}');
-            }
-            text += &header.iter().map(field).collect::<Vec<_>>().join(",");
-            text += end;
-            for r in &rows {
-                text += &r.iter().map(field).collect::<Vec<_>>().join(",");
-                text += end;
-            }
             CsvCase {
-                bytes: text.into_bytes(),
+                bytes: csv_text(&header, &rows, crlf, bom, quote),
                 mpp,
                 fps,
                 max_lag,
             }
         },
     )
+}
+
+/// A valid table of `particles` tracks over `frames` frames: native (seconds, metres, a z
+/// column) or trackpy's (frames, pixels).
+fn clean_table(
+    native: bool,
+    particles: usize,
+    frames: usize,
+    rng: &mut Rng,
+) -> (Vec<String>, Vec<Vec<String>>) {
+    let header: Vec<String> = if native {
+        ["t", "id", "x", "y", "z"].map(String::from).to_vec()
+    } else {
+        ["frame", "particle", "x", "y"].map(String::from).to_vec()
+    };
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    for f in 0..frames {
+        for p in 0..particles {
+            let when = if native {
+                format!("{}", f as f64 * 0.01)
+            } else {
+                f.to_string()
+            };
+            let mut r = vec![
+                when,
+                p.to_string(),
+                format!("{:.3}", rng.uniform(0.0, 200.0)),
+                format!("{:.3}", rng.uniform(0.0, 200.0)),
+            ];
+            if native {
+                r[2] = format!("{:.5}", rng.uniform(-0.1, 0.1));
+                r[3] = format!("{:.5}", rng.uniform(-0.1, 0.1));
+                r.push("0".into());
+            }
+            rows.push(r);
+        }
+    }
+    (header, rows)
+}
+
+/// Applies the mangling `op` to the table (a column dropped, repeated or swapped, one added in
+/// front, rows shuffled, a huge id); true for a ragged row, made by the caller at the end.
+fn mangle(op: u8, header: &mut Vec<String>, rows: &mut [Vec<String>], rng: &mut Rng) -> bool {
+    let c = rng.below(0, header.len());
+    match op {
+        // Drop a column.
+        0 => {
+            header.remove(c);
+            rows.iter_mut().for_each(|r| {
+                r.remove(c);
+            });
+        }
+        // Repeat a column.
+        1 => {
+            header.push(header[c].clone());
+            rows.iter_mut().for_each(|r| r.push(r[c].clone()));
+        }
+        // Swap two columns.
+        2 => {
+            let e = rng.below(0, header.len());
+            header.swap(c, e);
+            rows.iter_mut().for_each(|r| r.swap(c, e));
+        }
+        // An unknown column, or pandas' unnamed index.
+        3 | 4 => {
+            header.insert(
+                0,
+                if op == 3 {
+                    "mass".into()
+                } else {
+                    String::new()
+                },
+            );
+            for (k, r) in rows.iter_mut().enumerate() {
+                r.insert(0, k.to_string());
+            }
+        }
+        // A ragged row (made at the end).
+        5 => return true,
+        // Rows shuffled.
+        6 => {
+            for i in (1..rows.len()).rev() {
+                let j = rng.below(0, i + 1);
+                rows.swap(i, j);
+            }
+        }
+        // A huge particle id.
+        _ => {
+            if let Some(r) = rows.first_mut() {
+                let k = header.iter().position(|h| h == "particle" || h == "id");
+                if let Some(k) = k.filter(|&k| k < r.len()) {
+                    r[k] = "9000000000000000".into();
+                }
+            }
+        }
+    }
+    false
+}
+
+/// The table as CSV bytes, with CRLF line ends, a byte-order mark or every field quoted.
+fn csv_text(
+    header: &[String],
+    rows: &[Vec<String>],
+    crlf: bool,
+    bom: bool,
+    quote: bool,
+) -> Vec<u8> {
+    let end = if crlf { "\r\n" } else { "\n" };
+    let field = |s: &String| {
+        if quote && !s.starts_with('"') {
+            format!("\"{s}\"")
+        } else {
+            s.clone()
+        }
+    };
+    let mut text = String::new();
+    if bom {
+        text.push('\u{feff}');
+    }
+    text += &header.iter().map(field).collect::<Vec<_>>().join(",");
+    text += end;
+    for r in rows {
+        text += &r.iter().map(field).collect::<Vec<_>>().join(",");
+        text += end;
+    }
+    text.into_bytes()
 }
 
 /// Every number of `s` is finite, or NaN where the statistics document "no data".

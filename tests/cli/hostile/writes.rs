@@ -289,8 +289,8 @@ fn seconds_in(line: &str) -> f64 {
 }
 
 #[test]
-fn work_that_grows_with_the_input_is_announced_or_refused_maps_included() {
-    let d = fresh_dir("estimates");
+fn work_of_hours_is_refused_without_yes_maps_included() {
+    let d = fresh_dir("estimates-refused");
     // Maps of 10 000 speeds at 64 masses of an N = 801 chain: hours of chain impacts before the
     // first step.
     slow_map_scene(&d, 10_000, 64);
@@ -338,6 +338,12 @@ fn work_that_grows_with_the_input_is_announced_or_refused_maps_included() {
             "{args:?}: nothing written, no map built"
         );
     }
+}
+
+#[test]
+fn work_of_minutes_is_announced_maps_included() {
+    let d = fresh_dir("estimates");
+    std::fs::write(d.join("v.csv"), TRACKS_CSV).unwrap();
     // One sphere for 1e5 s: minutes (it was estimated at 60 s and ran for ten): announced.
     std::fs::write(
         d.join("one.toml"),

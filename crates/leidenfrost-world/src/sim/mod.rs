@@ -339,11 +339,53 @@ pub fn run_collected(scene: &Scene, opts: &RunOptions) -> Result<RunOutput> {
     })
 }
 
+/// The bodies of `specs` added to `rapier`, each resting its start height above the plate's
+/// surface, with random streams of its own (`id` for the fluctuations, `n + id` for fracture).
+fn place_spheres(
+    rapier: &mut Rapier,
+    scene: &Scene,
+    specs: &[crate::scene::SphereSpec],
+    params: ChainParams,
+    levels: &[Level],
+) -> Vec<Body> {
+    let (plate, sphere, n) = (scene.plate, scene.sphere, specs.len());
+    let r = sphere.radius();
+    let traced = &scene.output.trace_spheres;
+    let mut bodies = Vec::with_capacity(n);
+    for (id, s) in specs.iter().enumerate() {
+        let (x, y) = (s.position[0], s.position[1]);
+        let centre = [x, y, plate.surface_height(x, y) + s.position[2] + r];
+        let (handle, collider) = rapier.add_sphere(centre, s.velocity, &sphere, scene);
+        let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
+        rng.set_stream(id as u64);
+        let mut fracture_rng = ChaCha8Rng::seed_from_u64(scene.seed);
+        fracture_rng.set_stream((n + id) as u64);
+        bodies.push(Body {
+            handle,
+            collider,
+            mass: sphere.mass,
+            params,
+            impacts: 0,
+            hot_impacts: 0,
+            death: None,
+            fracture_rng,
+            ccd: false,
+            held: false,
+            dirty: false,
+            level: levels[id],
+            rng,
+            contact: None,
+            resting: false,
+            lost: false,
+            traced: traced.contains(&id),
+        });
+    }
+    bodies
+}
+
 impl World {
     /// Sets up a run: validates the options, builds (or reads) the response map if a level
     /// needs it, and places the spheres in a rapier world.
-    /// (~110 lines on purpose: the checks, the map, the bodies and the run's state in the order
-    /// a run is set up, read top to bottom; the state's struct literal alone is 40.)
     pub fn new(scene: &Scene, opts: &RunOptions) -> Result<World> {
         let wall = Instant::now();
         let fidelity = opts.fidelity.unwrap_or(scene.fidelity);
@@ -384,35 +426,7 @@ impl World {
 
         let mut rapier = Rapier::new(dt, sphere.diameter, g);
         let r = sphere.radius();
-        let mut bodies = Vec::with_capacity(n);
-        for (id, s) in specs.iter().enumerate() {
-            let (x, y) = (s.position[0], s.position[1]);
-            let centre = [x, y, plate.surface_height(x, y) + s.position[2] + r];
-            let (handle, collider) = rapier.add_sphere(centre, s.velocity, &sphere, scene);
-            let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
-            rng.set_stream(id as u64);
-            let mut fracture_rng = ChaCha8Rng::seed_from_u64(scene.seed);
-            fracture_rng.set_stream((n + id) as u64);
-            bodies.push(Body {
-                handle,
-                collider,
-                mass: sphere.mass,
-                params,
-                impacts: 0,
-                hot_impacts: 0,
-                death: None,
-                fracture_rng,
-                ccd: false,
-                held: false,
-                dirty: false,
-                level: levels[id],
-                rng,
-                contact: None,
-                resting: false,
-                lost: false,
-                traced: traced.contains(&id),
-            });
-        }
+        let bodies = place_spheres(&mut rapier, scene, &specs, params, &levels);
         let total_steps = (duration / dt).round().max(1.0) as u64;
         let mut world = World {
             scene: scene.clone(),

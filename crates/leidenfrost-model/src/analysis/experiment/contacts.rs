@@ -31,8 +31,8 @@ pub fn read_contacts(path: &Path) -> Result<Vec<Contact>> {
 /// overlap (`t_in` of a row not before `t_out` of the previous row).
 ///
 /// Every error names `source`, the 1-based line of the text (the header is line 1) and, where
-/// it applies, the column and the offending value. (One function of ~140 lines on purpose: the
-/// checks of a row, in the order of the rules above, each with its own message.)
+/// it applies, the column and the offending value. The checks of a row come in the order of the
+/// rules above, each with its own message.
 pub fn parse_contacts(text: &str, source: &str) -> Result<Vec<Contact>> {
     let empty = || {
         Error::invalid(
@@ -55,29 +55,8 @@ pub fn parse_contacts(text: &str, source: &str) -> Result<Vec<Contact>> {
         .map_err(|e| csv_error(text, source, e))?
         .clone();
     let header_line = line_of(text, header.position());
-    let header_text = header.iter().collect::<Vec<_>>().join(",");
-    let column = |name: &str| -> Result<usize> {
-        let mut found = header.iter().enumerate().filter(|(_, h)| *h == name);
-        let Some((index, _)) = found.next() else {
-            return Err(Error::invalid(
-                &format!("{source} line {header_line} (header)"),
-                &header_text,
-                &format!("a header naming the columns t_in and t_out; column {name} is missing"),
-            ));
-        };
-        if found.next().is_some() {
-            return Err(Error::invalid(
-                &format!("{source} line {header_line} (header)"),
-                &header_text,
-                &format!(
-                    "a header naming the columns t_in and t_out once each; column {name} is repeated"
-                ),
-            ));
-        }
-        Ok(index)
-    };
-    let i_in = column("t_in")?;
-    let i_out = column("t_out")?;
+    let i_in = header_column(&header, "t_in", source, header_line)?;
+    let i_out = header_column(&header, "t_out", source, header_line)?;
 
     let mut contacts: Vec<Contact> = Vec::new();
     let mut previous_line = 0;
@@ -98,35 +77,14 @@ pub fn parse_contacts(text: &str, source: &str) -> Result<Vec<Contact>> {
                 &format!("{columns} fields, as many as the header has"),
             ));
         }
-        let value = |index: usize, name: &str| -> Result<f64> {
-            let field = format!("{source} line {line}, column {name}");
-            let Some(text) = record.get(index) else {
-                return Err(Error::invalid(&field, "(missing)", "a number of seconds"));
-            };
-            if text.is_empty() {
-                return Err(Error::invalid(&field, "(empty)", "a number of seconds"));
-            }
-            let x: f64 = text
-                .parse()
-                .map_err(|_| Error::invalid(&field, format!("{text:?}"), "a number of seconds"))?;
-            if !(x.is_finite() && x.abs() <= MAX_CONTACT_TIME) {
-                return Err(Error::invalid(
-                    &field,
-                    text,
-                    &format!(
-                        "a finite number of seconds in [-{MAX_CONTACT_TIME:e}, {MAX_CONTACT_TIME:e}]"
-                    ),
-                ));
-            }
-            Ok(x)
-        };
+        let field = |name: &str| format!("{source} line {line}, column {name}");
         let contact = Contact {
-            t_in: value(i_in, "t_in")?,
-            t_out: value(i_out, "t_out")?,
+            t_in: seconds(record.get(i_in), &field("t_in"))?,
+            t_out: seconds(record.get(i_out), &field("t_out"))?,
         };
         if contact.t_out < contact.t_in {
             return Err(Error::invalid(
-                &format!("{source} line {line}, column t_out"),
+                &field("t_out"),
                 contact.t_out,
                 &format!(
                     "t_out >= t_in = {} s of the same line (a contact ends after it starts)",
@@ -135,26 +93,7 @@ pub fn parse_contacts(text: &str, source: &str) -> Result<Vec<Contact>> {
             ));
         }
         if let Some(prev) = contacts.last() {
-            if contact.t_in < prev.t_in {
-                return Err(Error::invalid(
-                    &format!("{source} line {line}, column t_in"),
-                    contact.t_in,
-                    &format!(
-                        "t_in >= t_in = {} s of line {previous_line} (rows must be sorted by t_in)",
-                        prev.t_in
-                    ),
-                ));
-            }
-            if contact.t_in < prev.t_out {
-                return Err(Error::invalid(
-                    &format!("{source} line {line}, column t_in"),
-                    contact.t_in,
-                    &format!(
-                        "t_in >= t_out = {} s of line {previous_line} (contacts must not overlap)",
-                        prev.t_out
-                    ),
-                ));
-            }
+            check_follows(&contact, prev, &field("t_in"), previous_line)?;
         }
         contacts.push(contact);
         previous_line = line;
@@ -167,6 +106,88 @@ pub fn parse_contacts(text: &str, source: &str) -> Result<Vec<Contact>> {
         ));
     }
     Ok(contacts)
+}
+
+/// The index of the header's column `name`, which must be there once (the header is on
+/// `header_line` of `source`).
+fn header_column(
+    header: &csv::StringRecord,
+    name: &str,
+    source: &str,
+    header_line: usize,
+) -> Result<usize> {
+    let header_text = header.iter().collect::<Vec<_>>().join(",");
+    let mut found = header.iter().enumerate().filter(|(_, h)| *h == name);
+    let Some((index, _)) = found.next() else {
+        return Err(Error::invalid(
+            &format!("{source} line {header_line} (header)"),
+            &header_text,
+            &format!("a header naming the columns t_in and t_out; column {name} is missing"),
+        ));
+    };
+    if found.next().is_some() {
+        return Err(Error::invalid(
+            &format!("{source} line {header_line} (header)"),
+            &header_text,
+            &format!(
+                "a header naming the columns t_in and t_out once each; column {name} is repeated"
+            ),
+        ));
+    }
+    Ok(index)
+}
+
+/// A cell's time [s]: present, a number, finite and within ±[`MAX_CONTACT_TIME`]; `field` names
+/// the cell in messages.
+fn seconds(cell: Option<&str>, field: &str) -> Result<f64> {
+    let Some(text) = cell else {
+        return Err(Error::invalid(field, "(missing)", "a number of seconds"));
+    };
+    if text.is_empty() {
+        return Err(Error::invalid(field, "(empty)", "a number of seconds"));
+    }
+    let x: f64 = text
+        .parse()
+        .map_err(|_| Error::invalid(field, format!("{text:?}"), "a number of seconds"))?;
+    if !(x.is_finite() && x.abs() <= MAX_CONTACT_TIME) {
+        return Err(Error::invalid(
+            field,
+            text,
+            &format!("a finite number of seconds in [-{MAX_CONTACT_TIME:e}, {MAX_CONTACT_TIME:e}]"),
+        ));
+    }
+    Ok(x)
+}
+
+/// A contact starts after the previous one (on `previous_line`) started and ended; `field`
+/// names its t_in cell in messages.
+fn check_follows(
+    contact: &Contact,
+    prev: &Contact,
+    field: &str,
+    previous_line: usize,
+) -> Result<()> {
+    if contact.t_in < prev.t_in {
+        return Err(Error::invalid(
+            field,
+            contact.t_in,
+            &format!(
+                "t_in >= t_in = {} s of line {previous_line} (rows must be sorted by t_in)",
+                prev.t_in
+            ),
+        ));
+    }
+    if contact.t_in < prev.t_out {
+        return Err(Error::invalid(
+            field,
+            contact.t_in,
+            &format!(
+                "t_in >= t_out = {} s of line {previous_line} (contacts must not overlap)",
+                prev.t_out
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Largest |t_in|, |t_out| of a contacts file [s] (about 30 years): beyond it heights
