@@ -375,7 +375,7 @@ fn write_trajectory(
             a.trajectory_interval,
             &format!(
                 "at least {:e} s: the contacts span {span:e} s, and a trajectory is at most \
-                     {MAX_TRAJECTORY_ROWS:e} rows",
+                 {MAX_TRAJECTORY_ROWS:e} rows",
                 span / MAX_TRAJECTORY_ROWS
             ),
         ));

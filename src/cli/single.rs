@@ -627,12 +627,12 @@ fn tradeoff_seconds(params: &leidenfrost::chain::ChainParams, plan: &TradeoffPla
 fn tradeoff_table(rows: &[studies::TradeoffRow], refused: &[studies::RefusedSetting]) -> String {
     let mut s = String::from(
         "stepper  policy    N    target   dt_s (min-max)              wall_s    steps    \
-             rebound_err  injection_err  speedup\n",
+         rebound_err  injection_err  speedup\n",
     );
     for r in rows {
         s += &format!(
             "{:8} {:8} {:4} {:8} {:.2e} ({:.1e}-{:.1e})  {:.3e} {:8} {:.2e}     {:.2e}       \
-                 {:<7.1}{}{}{}\n",
+             {:<7.1}{}{}{}\n",
             r.stepper,
             r.policy,
             r.n,
