@@ -780,7 +780,11 @@ pub fn structure(
             }
             s
         })
-        .reduce(|| Sums::zero(k_bins, r_bins, qs.len()), Sums::add);
+        // Summed in frame order, not by rayon's reduction tree (whose shape follows the work
+        // stealing): the same numbers on any number of threads.
+        .collect::<Vec<Sums>>()
+        .into_iter()
+        .fold(Sums::zero(k_bins, r_bins, qs.len()), Sums::add);
     let ratio = |(a, n): (f64, u64)| if n > 0 { a / n as f64 } else { f64::NAN };
     let per_frame = |a: f64| {
         if sums.frames > 0 {
@@ -858,6 +862,28 @@ mod tests {
             bin: 0.5 * diameter,
             cluster_distance: 1.1 * diameter,
             frames: 1000,
+        }
+    }
+
+    #[test]
+    fn the_structure_is_the_same_on_any_number_of_threads() {
+        // Frames are summed in their order, so S(k), psi_6 and C_vv do not depend on how rayon
+        // splits the work.
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let frames: Vec<Frame> = (0..24)
+            .map(|k| frame(k, uniform_points(&mut rng, 300, 0.5)))
+            .collect();
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let s = pool.install(|| structure(&frames, &unit_square(), 0.01, &options(0.02)));
+            serde_json::to_string(&s).unwrap()
+        };
+        let one = on(1);
+        for threads in [2, 3, 8] {
+            assert!(on(threads) == one, "{threads} threads differ from one");
         }
     }
 
