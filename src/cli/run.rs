@@ -98,7 +98,7 @@ impl Observer for StopTimes {
 }
 
 /// Trail shown behind each sphere in the recording and the tracks figure [s] (Fig. 1a).
-const TRAIL_SECONDS: f64 = 0.42;
+pub(super) const TRAIL_SECONDS: f64 = 0.42;
 
 /// Formats of the tracks table.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

@@ -4,17 +4,18 @@
 use super::shared::{CacheDirFlag, CameraArgs, JsonFlag, YesFlag, arena_of};
 use super::{names, print};
 use clap::Args;
-use leidenfrost::error::{Result, check_count, check_range};
+use leidenfrost::error::{Error, Result, check_count, check_range};
 use leidenfrost::material::Sphere;
 use leidenfrost::output::camera::{FrameSampler, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::plot;
+use leidenfrost::output::recording::{self, Recorder};
 use leidenfrost::output::video::{ImageSink, Look, PngSequence, Renderer};
 use leidenfrost::tracks::read::{Format, Units, read_tracks};
 use leidenfrost::tracks::{Arena, StatsOptions, TrackStats, Tracks};
 use leidenfrost::world::calibrate::{self, KickSearch};
 use leidenfrost::world::scene::{self, Fidelity, Scene};
-use leidenfrost::world::sim::{self, RunOptions};
+use leidenfrost::world::sim::{self, Observer, RunOptions};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -362,6 +363,10 @@ pub struct RenderArgs {
     /// trackpy's format: frame, particle, x, y in pixels.
     #[arg(long)]
     truth: Option<PathBuf>,
+    /// Also write a rerun recording of the run with the rendered video in its top-down view,
+    /// one frame reference per frame on the run's timeline (needs an .mp4 `--out`).
+    #[arg(long)]
+    rrd: Option<PathBuf>,
     #[command(flatten)]
     camera: CameraArgs,
     /// Simulated time [s] (overrides the scene's `duration`).
@@ -449,6 +454,19 @@ pub fn render(a: RenderArgs) -> Result<()> {
     if let Some(t) = &a.truth {
         out.check("--truth", t)?;
     }
+    if let Some(r) = &a.rrd {
+        if !recording::AVAILABLE {
+            return Err(Error::invalid("--rrd", r.display(), recording::ABSENT));
+        }
+        if !mp4 {
+            return Err(Error::invalid(
+                "--rrd",
+                r.display(),
+                "a recording of a rendered MP4: an --out ending in .mp4",
+            ));
+        }
+        out.check("--rrd", r)?;
+    }
     let duration = a.duration.unwrap_or(sc.duration);
     let frames = (duration * camera.fps).floor() as u64 + 1;
     let cache_dir = a.cache_dir.dir()?;
@@ -507,7 +525,23 @@ pub fn render(a: RenderArgs) -> Result<()> {
         threads: a.threads.unwrap_or(0),
         cache_dir: Some(cache_dir),
     };
-    let summary = sim::run(&sc, &opts, &mut sampler)?;
+    let mut recorder = match &a.rrd {
+        Some(path) => Some(Recorder::staged(
+            &mut out,
+            path,
+            &sc.plate,
+            &vec![sc.sphere.radius(); sc.sphere_count()],
+            super::run::TRAIL_SECONDS,
+        )?),
+        None => None,
+    };
+    let summary = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut sampler];
+        if let Some(rec) = recorder.as_mut() {
+            observers.insert(0, rec);
+        }
+        sim::run(&sc, &opts, &mut observers)?
+    };
     if summary.interrupted {
         // Outputs whole or absent: a video cut short is not kept (an MP4 has no place to say
         // it is partial). Dropped, `out` removes the temporaries; the exit code is 128 + the
@@ -528,6 +562,20 @@ pub fn render(a: RenderArgs) -> Result<()> {
     use leidenfrost::output::camera::FrameSink;
     sampler.sink.finish()?;
     let written = sampler.sink.frames;
+    // The video the render wrote, under its own run: frame k is the scene at k / fps.
+    let film = match recorder {
+        Some(mut rec) => {
+            let filming = recording::video::Filming {
+                metres_per_pixel: camera.metres_per_pixel,
+                origin_px: camera.origin_px(),
+                offset: 0.0,
+            };
+            let film = rec.filmed_video("--out", &tmp, &filming)?;
+            rec.finish()?;
+            Some(film)
+        }
+        None => None,
+    };
     out.commit()?;
     let value = json!({
         "out": a.out,
@@ -539,6 +587,8 @@ pub fn render(a: RenderArgs) -> Result<()> {
         "metres_per_pixel": camera.metres_per_pixel,
         "origin_px": camera.origin_px(),
         "truth": a.truth,
+        "rrd": a.rrd,
+        "video": film,
         "run": summary,
     });
     print(a.json.json, value, || {

@@ -507,13 +507,50 @@ fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
     #[cfg(feature = "h264")]
     {
         let (mp4, filmed) = (d.join("video.mp4"), d.join("filmed.rrd"));
+        let own = d.join("rendered.rrd");
         let rendered = ok_json(
             &[
-                &["render", FIG1A, "--out", s(&mp4), "--json"][..],
+                &[
+                    "render",
+                    FIG1A,
+                    "--out",
+                    s(&mp4),
+                    "--rrd",
+                    s(&own),
+                    "--json",
+                ][..],
                 &camera[..],
             ]
             .concat(),
         );
+        // render's own recording: its run with the video it wrote, a reference per frame.
+        assert_eq!(
+            rendered["video"]["frames"], rendered["frames"],
+            "{rendered}"
+        );
+        let file = leidenfrost::output::recording::inspect::RecordingFile::read(&own).unwrap();
+        let refs = file.video_frames(leidenfrost::output::recording::video::FILM);
+        assert_eq!(Some(refs.len() as u64), rendered["frames"].as_u64());
+        let out = Command::new(&cli)
+            .args(["rrd", "verify"])
+            .arg(&own)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        // A recording of a PNG sequence is refused before the run, naming the flag.
+        let e = refused(&[
+            "render",
+            FIG1A,
+            "--out",
+            s(&d.join("pngs")),
+            "--rrd",
+            s(&own),
+        ]);
+        assert!(e.contains("--rrd") && e.contains(".mp4"), "{e}");
         let ran = ok_json(
             &[
                 &[
