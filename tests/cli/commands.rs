@@ -429,17 +429,7 @@ fn ctrl_c_ends_the_run_with_a_complete_recording_and_exit_130() {
     assert_eq!(v["interrupted"], true);
     assert!(v["duration"].as_f64().unwrap() < 1000.0);
     assert!(std::fs::read_to_string(&tracks).unwrap().lines().count() > 10);
-    let rerun = common::rerun_cli();
-    let verify = Command::new(&rerun)
-        .args(["rrd", "verify", rrd.to_str().unwrap()])
-        .env("CI", "true")
-        .output()
-        .unwrap_or_else(|e| panic!("{}: {e}", rerun.display()));
-    assert!(
-        verify.status.success(),
-        "{}",
-        String::from_utf8_lossy(&verify.stderr)
-    );
+    common::verify(&rrd);
 }
 
 #[test]

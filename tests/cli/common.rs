@@ -1,6 +1,8 @@
 //! Shared by the test files that check recordings with the rerun CLI.
+// A build without the recording has no recordings to check.
+#![cfg_attr(not(feature = "recording"), allow(dead_code))]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
@@ -45,4 +47,29 @@ pub fn rerun_cli() -> PathBuf {
         PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())
     })
     .clone()
+}
+
+/// Runs `rerun rrd verify` on `path` and fails with its output unless it accepts the file.
+pub fn verify(path: &Path) {
+    let cli = rerun_cli();
+    let out = Command::new(&cli)
+        .args(["rrd", "verify"])
+        .arg(path)
+        .env("CI", "true")
+        .output()
+        .unwrap_or_else(|e| {
+            panic!(
+                "running {} failed: {e}; `bash .ci/install-rerun-cli` installs it",
+                cli.display()
+            )
+        });
+    assert!(
+        out.status.success(),
+        "`{} rrd verify {}` rejected the recording ({}):\n{}\n{}",
+        cli.display(),
+        path.display(),
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

@@ -92,16 +92,7 @@ fn sigterm_and_sighup_end_a_run_with_complete_outputs_marked_interrupted() {
         assert!(t > 0.0 && t < 60.0, "{t}");
         let tracks = std::fs::read_to_string(d.join("t.csv")).unwrap();
         assert!(tracks.starts_with("t,id,x,y,z,vx,vy,vz\n") && tracks.lines().count() > 10);
-        let verify = Command::new(common::rerun_cli())
-            .args(["rrd", "verify"])
-            .arg(d.join("r.rrd"))
-            .output()
-            .unwrap();
-        assert!(
-            verify.status.success(),
-            "{}",
-            String::from_utf8_lossy(&verify.stderr)
-        );
+        common::verify(&d.join("r.rrd"));
         let rec =
             leidenfrost::output::recording::inspect::RecordingFile::read(&d.join("r.rrd")).unwrap();
         assert!(

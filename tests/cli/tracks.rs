@@ -12,7 +12,6 @@ use leidenfrost::world::calibrate::{KickSearch, calibrate_kicks, simulated_stats
 use leidenfrost::world::scene::{Kicks, parse_scene};
 use leidenfrost::world::sim::RunOptions;
 use std::path::Path;
-use std::process::Command;
 
 #[test]
 fn trackpy_output_of_run_gives_the_statistics_of_the_native_tracks() {
@@ -440,6 +439,14 @@ drop_height = [0.01, 0.04]
     assert_eq!(g.seeds, 3, "at least three seeds at the answer");
 }
 
+/// The frame references of the filmed video in the recording at `path`.
+#[cfg(all(feature = "recording", feature = "h264"))]
+fn film_frames(path: &Path) -> u64 {
+    let file = leidenfrost::output::recording::inspect::RecordingFile::read(path).unwrap();
+    file.video_frames(leidenfrost::output::recording::video::FILM)
+        .len() as u64
+}
+
 #[allow(
     clippy::too_many_lines,
     reason = "one scenario told in order: render a video, track it, record it beside the run, read the recording back"
@@ -491,18 +498,7 @@ fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
         ]
         .concat(),
     );
-    let cli = common::rerun_cli();
-    let out = Command::new(&cli)
-        .args(["rrd", "verify"])
-        .arg(&rrd)
-        .env("CI", "true")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::verify(&rrd);
     // The rendered MP4 itself under them: one frame reference per frame of the video.
     #[cfg(feature = "h264")]
     {
@@ -528,19 +524,8 @@ fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
             rendered["video"]["frames"], rendered["frames"],
             "{rendered}"
         );
-        let file = leidenfrost::output::recording::inspect::RecordingFile::read(&own).unwrap();
-        let refs = file.video_frames(leidenfrost::output::recording::video::FILM);
-        assert_eq!(Some(refs.len() as u64), rendered["frames"].as_u64());
-        let out = Command::new(&cli)
-            .args(["rrd", "verify"])
-            .arg(&own)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_eq!(Some(film_frames(&own)), rendered["frames"].as_u64());
+        common::verify(&own);
         // A recording of a PNG sequence is refused before the run, naming the flag.
         let e = refused(&[
             "render",
@@ -570,19 +555,8 @@ fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
             .concat(),
         );
         assert_eq!(ran["video"]["frames"], rendered["frames"], "{ran}");
-        let file = leidenfrost::output::recording::inspect::RecordingFile::read(&filmed).unwrap();
-        let refs = file.video_frames(leidenfrost::output::recording::video::FILM);
-        assert_eq!(Some(refs.len() as u64), rendered["frames"].as_u64());
-        let out = Command::new(&cli)
-            .args(["rrd", "verify"])
-            .arg(&filmed)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_eq!(Some(film_frames(&filmed)), rendered["frames"].as_u64());
+        common::verify(&filmed);
     }
     // Without the recording, the video tracks have nowhere to go.
     let refused = run(&[

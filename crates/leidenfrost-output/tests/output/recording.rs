@@ -1,17 +1,12 @@
 //! Rerun recordings: written through the public API, then checked by the rerun CLI
 //! (`rerun rrd verify`): `LEIDENFROST_RERUN`, `rerun` on PATH, or installed by
-//! `.ci/install-rerun-cli` (see tests/common).
+//! `.ci/install-rerun-cli` (see tests/cli/common.rs).
 
-use crate::common::rerun_cli;
-
+use crate::common::verify;
 use leidenfrost_output::recording::Recorder;
 use leidenfrost_output::recording::inspect::RecordingFile;
 use leidenfrost_world::plate::{Plate, PlateShape};
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-/// How to get the rerun CLI, for failure messages.
-const INSTALL_HINT: &str = "`bash .ci/install-rerun-cli` installs it and prints its path";
 
 /// A fresh, empty directory for test `name`.
 fn temp_dir(name: &str) -> PathBuf {
@@ -96,25 +91,6 @@ fn record_spheres(path: &Path, plate: &Plate, radii: &[f64], frames: usize, dt: 
 /// Records 3 spheres bouncing for 50 frames at 120 Hz.
 fn record(path: &Path, plate: &Plate) {
     record_spheres(path, plate, &RADII, 50, 1.0 / 120.0);
-}
-
-/// Runs `rerun rrd verify` on `path` and fails with its output unless it accepts the file.
-fn verify(path: &Path) {
-    let cli = rerun_cli();
-    let out = Command::new(&cli)
-        .args(["rrd", "verify"])
-        .arg(path)
-        .output()
-        .unwrap_or_else(|e| panic!("running {} failed: {e}; {INSTALL_HINT}", cli.display()));
-    assert!(
-        out.status.success(),
-        "`{} rrd verify {}` rejected the recording ({}):\n{}\n{}",
-        cli.display(),
-        path.display(),
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
 }
 
 #[test]
