@@ -10,6 +10,7 @@
 mod impact;
 mod model;
 mod numerics;
+mod reference;
 
 pub use impact::{
     DEFAULT_MAX_DURATION, Impact, ImpactConfig, ImpactResult, ImpactRun, MAX_IMPACT_SPEED,
@@ -20,6 +21,7 @@ pub use numerics::{
     ACCURACY_RANGE, ADAPTIVE_TOLERANCE_PER_ACCURACY, DEFAULT_ACCURACY, DT_RANGE, Numerics,
     StepPolicy, Stepper,
 };
+pub use reference::{ReferenceImpact, plain_reference};
 
 use crate::error::{Error, Result, check_count, check_range};
 use crate::material::{ContactArea, STANDARD_GRAVITY, Sphere};

@@ -4,3 +4,4 @@
 mod bounce;
 mod chain_physics;
 mod hertz;
+mod reference;

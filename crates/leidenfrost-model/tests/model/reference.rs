@@ -1,0 +1,91 @@
+//! The plain reference (the paper's explicit scheme as a straight loop) against the explicit
+//! stepper at the same fixed step, and its refusals.
+
+use leidenfrost_model::chain::{ImpactConfig, Numerics, Stepper, plain_reference, run_impact};
+use leidenfrost_model::error::Error;
+use leidenfrost_model::material::ContactArea;
+use leidenfrost_model::studies::REFERENCE_DT;
+
+#[test]
+fn plain_reference_follows_the_explicit_stepper_to_rounding() {
+    // The same discrete scheme with the sums in another order: the same gap cycles, and every
+    // number within what rounding does to the impact, measured as the plain reference's own
+    // change when the impact speed moves by 2 ulp (the dynamics amplify rounding: ~1e-9 at
+    // plane_cut, ~1e-4 for the printed law's near-miss at 3.5 cm), with a factor 20 of room.
+    // A change of the scheme (a step of 2e-8 s instead of 1e-8 s moves the rebound by ~1e-6
+    // at 3.5 cm) is far outside it.
+    let cases = [
+        (0.035, true, ContactArea::PlaneCut),
+        (0.035, false, ContactArea::PlaneCut),
+        (0.035, true, ContactArea::Printed),
+        (0.002, true, ContactArea::PlaneCut),
+    ];
+    for (h, hot, law) in cases {
+        let mut cfg = ImpactConfig::new(h, hot);
+        cfg.params.contact_area = law;
+        let plain = plain_reference(&cfg, REFERENCE_DT).unwrap();
+        let mut nudged = cfg.clone();
+        nudged.impact_speed *= 1.0 + 2.0 * f64::EPSILON;
+        let nudged = plain_reference(&nudged, REFERENCE_DT).unwrap();
+        cfg.numerics = Numerics::fixed(Stepper::Explicit, REFERENCE_DT);
+        let general = run_impact(&cfg).unwrap().result;
+        let label = format!("H = {h} m, hot {hot}, {law:?}");
+        let numbers = |r: &leidenfrost_model::chain::ReferenceImpact| {
+            [
+                r.rebound_height,
+                r.contact_time,
+                r.impulse,
+                r.internal_energy,
+                r.max_gap,
+            ]
+        };
+        let general_numbers = [
+            general.rebound_height,
+            general.contact_time,
+            general.impulse,
+            general.internal_energy,
+            general.max_gap,
+        ];
+        let relative = |a: f64, b: f64| if a == b { 0.0 } else { (a / b - 1.0).abs() };
+        // One scale of rounding per impact: the largest relative change of any number.
+        let rounding = numbers(&plain)
+            .iter()
+            .zip(numbers(&nudged))
+            .map(|(&a, b)| relative(b, a))
+            .fold(0.0, f64::max);
+        let what = [
+            "rebound",
+            "contact time",
+            "impulse",
+            "internal energy",
+            "max gap",
+        ];
+        for ((a, b), what) in numbers(&plain).iter().zip(general_numbers).zip(what) {
+            let diff = relative(*a, b);
+            assert!(
+                diff <= 20.0 * rounding + 1e-12,
+                "{label}: {what} {a:e} (plain) vs {b:e} (stepper): {diff:.2e}, rounding {rounding:.2e}"
+            );
+        }
+        assert_eq!(plain.gap_cycles, general.gap_cycles, "{label}");
+        assert!(!plain.rested && plain.rebound_height > 0.0, "{label}");
+    }
+}
+
+#[test]
+fn plain_reference_refuses_an_unstable_step_and_bad_inputs() {
+    let cfg = ImpactConfig::new(0.035, true);
+    // Beyond the penalty's limit at rest (~7e-8 s): refused before the run.
+    match plain_reference(&cfg, 2e-7) {
+        Err(Error::UnstableStep { dt, limit, .. }) => assert!(dt > limit, "{dt} {limit}"),
+        other => panic!("{other:?}"),
+    }
+    assert!(plain_reference(&cfg, f64::NAN).is_err());
+    assert!(plain_reference(&cfg, 0.0).is_err());
+    let mut bad = cfg.clone();
+    bad.impact_speed = f64::INFINITY;
+    assert!(plain_reference(&bad, REFERENCE_DT).is_err());
+    let mut bad = cfg;
+    bad.params.n = 2;
+    assert!(plain_reference(&bad, REFERENCE_DT).is_err());
+}
