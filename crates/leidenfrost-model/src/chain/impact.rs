@@ -186,7 +186,8 @@ pub fn auto_dt(params: &ChainParams, num: &Numerics, speed: f64) -> f64 {
         Stepper::Explicit => params.explicit_stability_limit(lambda_est),
         Stepper::Implicit => params.chain_stability_limit(lambda_est),
     };
-    (STABILITY_SAFETY * stab).min(params.bond_transit_time() * num.fixed_step_in_transits())
+    let transits = num.fixed_step_in_transits(params.contact_area);
+    (STABILITY_SAFETY * stab).min(params.bond_transit_time() * transits)
 }
 
 /// Runs one impact. A given `dt` beyond the stability limit is refused; an automatic one is
@@ -262,8 +263,8 @@ const FLIGHT_STABILITY_SHARE: f64 = 0.2;
 /// Measured over the 40 heights of Fig. 4d: the worst errors do not move (2.45e-3 / 1.69e-2 with
 /// or without it, 0.2 and 0.35 alike) and a hot 3.5 cm impact takes 5 800 steps at 0.35 instead
 /// of 7 152 (6 448 at 0.2); at 0.5 a chain folded in flight. 0.3 keeps a margin to that. (The
-/// `printed` contact-area law at 3.5 cm has a near-miss in flight that steps of 0.2 and 0.3 of
-/// the limit alike turn into a touch at accuracy 1e-3; README, "The contact-area law".)
+/// `printed` contact-area law has near-misses in flight that such steps turn into touches: its
+/// steps do not grow, `numerics::PRINTED_STEP_SHARE`.)
 const FIXED_FLIGHT_STABILITY_SHARE: f64 = 0.3;
 
 /// Growth and shrink limits of the adaptive step per step.
@@ -468,7 +469,8 @@ impl ImpactRun {
             let dt = match self.cfg.numerics.effective_policy() {
                 StepPolicy::Fixed => {
                     let chain = &self.chain;
-                    let h = if self.automatic && chain.in_free_flight() {
+                    let grows = super::numerics::flight_steps_grow(self.cfg.params.contact_area);
+                    let h = if self.automatic && grows && chain.in_free_flight() {
                         // Halved with the step, should the chain have folded.
                         let share =
                             FIXED_FLIGHT_STABILITY_SHARE * 0.5f64.powi(self.dt_halvings as i32);

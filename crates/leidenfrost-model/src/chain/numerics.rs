@@ -3,6 +3,7 @@
 //! use these.
 
 use crate::error::{Result, check_range};
+use crate::material::ContactArea;
 use serde::{Deserialize, Serialize};
 
 /// Time-stepping scheme.
@@ -106,6 +107,26 @@ pub const ADAPTIVE_TOLERANCE_PER_ACCURACY: f64 = 0.6;
 /// ringing bottom switch touches on and off: 1.427 us erred by 2.51e-3 where 1.457 us erred
 /// by 1.73e-3 and 1.5 us by 2.02e-3).
 pub(crate) const FIXED_STEP_PER_TRANSIT: f64 = 0.85 * 0.0790;
+
+/// The fixed step of the `printed` contact-area law as a share of the `plane_cut` law's for the
+/// same accuracy target [-] (5.0e-8 s at the default target), and no larger steps in flight.
+/// That law's impacts end with late near-misses of the ringing bottom far closer than
+/// `plane_cut`'s, which a touch or not decides (~3e-3 on the rebound). Measured over the 40
+/// heights of Fig. 4d, hot and cold (`examples/step_rule.rs`), worst rebound / injection errors
+/// against the explicit scheme at dt = 5e-9 s: fixed steps of 1e-6, 5e-7, 3e-7, 1e-7 and 5e-8 s
+/// err by 5.5e-2 / 2.3e-1, 1.3e-2 / 4.7e-2, 8.0e-3 / 2.9e-2, 3.2e-3 / 1.3e-2 and
+/// 2.4e-3 / 9.6e-3; this share with the flight steps of `plane_cut` errs by 1.4e-2 / 4.8e-2
+/// (a near-miss in flight becomes a touch). Against dt = 1e-8 s the worst errors are
+/// 3.5e-3 / 1.4e-2: for this law that step is itself off by 1.2e-3 at 1.22 cm, where a
+/// near-miss comes out right only with steps of 1e-8 s or less (the explicit scheme at 2.5e-9 s
+/// differs from 5e-9 s by 5e-5 there).
+pub(crate) const PRINTED_STEP_SHARE: f64 = 0.037;
+
+/// Whether the automatic fixed step may grow in free flight under the contact-area law `law`:
+/// measured harmless for `plane_cut`, not for `printed` (see `PRINTED_STEP_SHARE`).
+pub(crate) fn flight_steps_grow(law: ContactArea) -> bool {
+    law == ContactArea::PlaneCut
+}
 
 /// The largest rebound error [-] over the Fig. 4d heights of a fixed step of 1.5e-6 s.
 pub(crate) const FIXED_REFERENCE_ACCURACY: f64 = 2.02e-3;
@@ -217,8 +238,18 @@ impl Numerics {
         ADAPTIVE_TOLERANCE_PER_ACCURACY * self.accuracy
     }
 
-    /// The fixed policy's step for the accuracy target, in bond transit times [-].
-    pub(crate) fn fixed_step_in_transits(&self) -> f64 {
+    /// The fixed policy's step for the accuracy target and the contact-area law `law`, in bond
+    /// transit times [-]: calibrated on `plane_cut`, a share of it for `printed`.
+    pub(crate) fn fixed_step_in_transits(&self, law: ContactArea) -> f64 {
+        let share = match law {
+            ContactArea::PlaneCut => 1.0,
+            ContactArea::Printed => PRINTED_STEP_SHARE,
+        };
+        share * self.plane_cut_step_in_transits()
+    }
+
+    /// The fixed policy's step for the accuracy target with the `plane_cut` law [-].
+    fn plane_cut_step_in_transits(&self) -> f64 {
         let ratio = self.accuracy / FIXED_REFERENCE_ACCURACY;
         let exponent = if ratio < 1.0 {
             FIXED_ACCURACY_EXPONENTS[0]

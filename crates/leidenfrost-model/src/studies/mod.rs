@@ -10,7 +10,8 @@ pub use presets::{
 };
 
 use crate::chain::{
-    ChainParams, ImpactConfig, ImpactResult, Numerics, PAPER_MASSES, Stepper, run_impact,
+    ChainParams, ImpactConfig, ImpactResult, Numerics, PAPER_MASSES, Stepper, plain_reference,
+    run_impact,
 };
 use crate::error::{Error, Result};
 use crate::grid::log_space;
@@ -369,8 +370,18 @@ pub struct TradeoffRow {
     pub frontier: bool,
 }
 
-/// The reference of the trade: explicit stepper, dt = 1e-8 s, N = 201.
+/// The reference of the trade: the paper's explicit scheme at dt = 1e-8 s, N = 201, run by
+/// [`plain_reference`] (the explicit stepper's trajectory to rounding, without its per-step
+/// stability bisection).
 pub const REFERENCE_DT: f64 = 1e-8;
+
+/// One drop of the trade's reference: the rebound height [m], the steps and the wall time [s].
+fn reference_drop(params: &ChainParams, height: f64, hot: bool) -> Result<(f64, u64, f64)> {
+    let cfg = ImpactConfig::from_height(*params, Numerics::default(), height, hot);
+    let start = std::time::Instant::now();
+    let r = plain_reference(&cfg, REFERENCE_DT)?;
+    Ok((r.rebound_height, r.steps, start.elapsed().as_secs_f64()))
+}
 
 impl TradeoffSetting {
     /// The trade's reference: the explicit stepper at [`REFERENCE_DT`] with the paper's N.
@@ -404,7 +415,7 @@ impl RefusedSetting {
 }
 
 /// The speed-accuracy trade of one hot impact at the plan's height: each setting against the
-/// reference (explicit stepper, dt = 1e-8 s, N = 201), rebound height of the hot impact and
+/// reference (the plain explicit scheme, dt = 1e-8 s, N = 201), rebound height of the hot impact and
 /// energy injection (hot minus cold). Runs one after another so wall times are comparable;
 /// the wall time of a setting is the median over `plan.repeats` runs of its hot impact when
 /// one run takes under 0.1 s. The first row is the reference itself; settings whose step the
@@ -415,24 +426,16 @@ pub fn tradeoff(
     plan: &TradeoffPlan,
 ) -> Result<(Vec<TradeoffRow>, Vec<RefusedSetting>)> {
     let height = plan.height;
-    let reference = TradeoffSetting::reference();
     let mut refused = Vec::new();
     let mut rows: Vec<TradeoffRow> = Vec::new();
     let mg = params.sphere.mass * params.gravity;
-    let mut reference_row: Option<(f64, f64, f64)> = None; // rebound, injection, wall
     let pb = crate::progress::start(plan.settings.len() as u64 + 1, "tradeoff: settings");
-    // The references at the further heights: (hot, cold) rebound heights.
-    let ref_num = reference.numerics;
-    let extra_runs: ImpactRuns = plan
-        .error_heights
-        .iter()
-        .flat_map(|&h| [(*params, h, true), (*params, h, false)])
-        .collect();
-    let extra_ref: Vec<ImpactResult> = run_all("tradeoff: references", &ref_num, &extra_runs)?;
-    for (k, setting) in std::iter::once(&reference)
-        .chain(plan.settings.iter())
-        .enumerate()
-    {
+    let (reference_row, extra_ref) = reference_row(params, plan)?;
+    let (ref_hot, ref_injection) = (reference_row.rebound_height, reference_row.energy_injection);
+    let ref_wall = reference_row.wall_seconds;
+    pb.inc(1);
+    rows.push(reference_row);
+    for setting in &plan.settings {
         pb.inc(1);
         let p = ChainParams {
             n: setting.n,
@@ -444,9 +447,7 @@ pub fn tradeoff(
             impact(&p, &num, height, false),
         ) {
             (Ok(h), Ok(c)) => (h, c),
-            (Err(e @ Error::UnstableStep { .. }), _) | (_, Err(e @ Error::UnstableStep { .. }))
-                if !rows.is_empty() =>
-            {
+            (Err(e @ Error::UnstableStep { .. }), _) | (_, Err(e @ Error::UnstableStep { .. })) => {
                 refused.push(RefusedSetting::new(setting, e.to_string()));
                 continue;
             }
@@ -461,10 +462,8 @@ pub fn tradeoff(
         walls.sort_by(f64::total_cmp);
         let wall = walls[walls.len() / 2];
         let injection = mg * (hot.rebound_height - cold.rebound_height);
-        let (ref_reb, ref_inj, ref_wall) =
-            *reference_row.get_or_insert((hot.rebound_height, injection, wall));
-        let rebound_error = (hot.rebound_height / ref_reb - 1.0).abs();
-        let injection_error = (injection / ref_inj - 1.0).abs();
+        let rebound_error = (hot.rebound_height / ref_hot - 1.0).abs();
+        let injection_error = (injection / ref_injection - 1.0).abs();
         let worst = if plan.error_heights.is_empty() {
             None
         } else {
@@ -497,7 +496,7 @@ pub fn tradeoff(
             dt_min: hot.dt_min,
             dt_max: hot.dt_max,
             accuracy: num.dt.is_none().then_some(num.accuracy),
-            default: k > 0 && num == Numerics::default() && setting.n == ChainParams::default().n,
+            default: num == Numerics::default() && setting.n == ChainParams::default().n,
             wall_seconds: wall,
             steps: hot.steps,
             rejected_steps: hot.rejected_steps,
@@ -516,23 +515,79 @@ pub fn tradeoff(
     Ok((rows, refused))
 }
 
+/// The trade's reference row at the plan's height (the wall time a median over the plan's
+/// repeats when under 0.1 s), and its (hot, cold) rebound heights [m] at the further heights.
+fn reference_row(params: &ChainParams, plan: &TradeoffPlan) -> Result<(TradeoffRow, Vec<f64>)> {
+    let reference = TradeoffSetting::reference();
+    let height = plan.height;
+    let mg = params.sphere.mass * params.gravity;
+    // The reference at the plan's height, then at the further heights ((hot, cold) rebounds).
+    let reference_params = ChainParams {
+        n: reference.n,
+        ..*params
+    };
+    let (ref_hot, ref_steps, mut ref_wall) = reference_drop(&reference_params, height, true)?;
+    let (ref_cold, _, _) = reference_drop(&reference_params, height, false)?;
+    if ref_wall < 0.1 {
+        let mut walls = vec![ref_wall];
+        for _ in 1..plan.repeats.max(1) {
+            walls.push(reference_drop(&reference_params, height, true)?.2);
+        }
+        walls.sort_by(f64::total_cmp);
+        ref_wall = walls[walls.len() / 2];
+    }
+    let ref_injection = mg * (ref_hot - ref_cold);
+    let refs = crate::progress::start(2 * plan.error_heights.len() as u64, "tradeoff: references");
+    let extra_ref: Vec<f64> = plan
+        .error_heights
+        .par_iter()
+        .flat_map_iter(|&h| [(h, true), (h, false)])
+        .map(|(h, hot)| {
+            let r = reference_drop(&reference_params, h, hot).map(|r| r.0);
+            refs.inc(1);
+            r
+        })
+        .collect::<Result<_>>()?;
+    let row = TradeoffRow {
+        stepper: reference.stepper.name(),
+        policy: reference.numerics.effective_policy().name(),
+        n: reference.n,
+        dt: REFERENCE_DT,
+        dt_min: REFERENCE_DT,
+        dt_max: REFERENCE_DT,
+        accuracy: None,
+        default: false,
+        wall_seconds: ref_wall,
+        steps: ref_steps,
+        rejected_steps: 0,
+        rebound_height: ref_hot,
+        rebound_error: 0.0,
+        energy_injection: ref_injection,
+        injection_error: 0.0,
+        speedup: 1.0,
+        worst_rebound_error: (!plan.error_heights.is_empty()).then_some(0.0),
+        worst_injection_error: (!plan.error_heights.is_empty()).then_some(0.0),
+        worst_at: (!plan.error_heights.is_empty()).then_some(height),
+        frontier: false,
+    };
+    Ok((row, extra_ref))
+}
+
 /// The worst errors over further heights, starting from those at the plan's height:
 /// (worst rebound error, worst injection error, the height of the worst injection error (m)).
-/// `got` and `reference` hold (hot, cold) pairs at the same heights.
+/// `got` holds (hot, cold) pairs at the heights whose reference rebound heights [m] are the
+/// (hot, cold) pairs of `reference`.
 fn worst_errors(
     mut worst: (f64, f64, f64),
     got: &[ImpactResult],
-    reference: &[ImpactResult],
+    reference: &[f64],
 ) -> (f64, f64, f64) {
     for (r, q) in got.chunks(2).zip(reference.chunks(2)) {
         let (h, c) = (&r[0], &r[1]);
-        let reb = (h.rebound_height / q[0].rebound_height - 1.0)
+        let reb = (h.rebound_height / q[0] - 1.0)
             .abs()
-            .max((c.rebound_height / q[1].rebound_height - 1.0).abs());
-        let inj = ((h.rebound_height - c.rebound_height)
-            / (q[0].rebound_height - q[1].rebound_height)
-            - 1.0)
-            .abs();
+            .max((c.rebound_height / q[1] - 1.0).abs());
+        let inj = ((h.rebound_height - c.rebound_height) / (q[0] - q[1]) - 1.0).abs();
         worst.0 = worst.0.max(reb);
         if inj > worst.1 {
             (worst.1, worst.2) = (inj, h.drop_height);

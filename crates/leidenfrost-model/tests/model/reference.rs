@@ -89,3 +89,78 @@ fn plain_reference_refuses_an_unstable_step_and_bad_inputs() {
     bad.params.n = 2;
     assert!(plain_reference(&bad, REFERENCE_DT).is_err());
 }
+
+/// The `printed` law's plain references at Fig. 4d's 40 heights, as the `step_rule` example
+/// writes them (its first line names the parameters and the step; then "H hot cold" [m]).
+const PRINTED_REFERENCE: &str = include_str!("printed_reference.txt");
+
+#[test]
+fn printed_law_default_numerics_meet_the_accuracy_target_over_fig4d() {
+    // The stored references are those of this build: the parameters and the step are the ones
+    // named, the heights are `sweep`'s, and two of them recomputed agree (the cold one to
+    // rounding, the hot one within what rounding does to it).
+    use leidenfrost_model::chain::{ChainParams, DEFAULT_ACCURACY};
+    use leidenfrost_model::studies::SweepPlan;
+    let params = ChainParams {
+        contact_area: ContactArea::Printed,
+        ..ChainParams::default()
+    };
+    let (key, rows) = PRINTED_REFERENCE.split_once('\n').unwrap();
+    let stale = "stale: rerun the command in examples/step_rule.rs's header";
+    // Its step: 5e-9 s, finer than the usual 1e-8 s, which for this law is itself off by
+    // 1.2e-3 at one height (numerics.rs, `PRINTED_STEP_SHARE`).
+    let dt: f64 = key.rsplit(' ').next().unwrap().parse().unwrap();
+    assert!(dt <= REFERENCE_DT, "{stale}: {dt}");
+    assert_eq!(key, format!("{params:?} reference dt {dt:e}"), "{stale}");
+    let table: Vec<[f64; 3]> = rows
+        .lines()
+        .map(|l| {
+            let v: Vec<f64> = l.split(' ').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    let heights = SweepPlan::default().heights().unwrap();
+    assert_eq!(table.len(), heights.len(), "{stale}");
+    for (row, h) in table.iter().zip(&heights) {
+        assert!(
+            (row[0] / h - 1.0).abs() < 1e-12,
+            "{stale}: {} vs {h}",
+            row[0]
+        );
+    }
+    let config = |h: f64, hot: bool| ImpactConfig::from_height(params, Numerics::default(), h, hot);
+    for (hot, column, tolerance) in [(false, 2, 1e-9), (true, 1, 1e-6)] {
+        let again = plain_reference(&config(heights[0], hot), dt).unwrap();
+        let stored = table[0][column];
+        assert!(
+            (again.rebound_height / stored - 1.0).abs() < tolerance,
+            "{stale}: {} vs {stored} (hot {hot})",
+            again.rebound_height
+        );
+    }
+    // The default numerics at every height, hot and cold: the rebound within the accuracy
+    // target, the injection within the 2 %.
+    use rayon::prelude::*;
+    let got: Vec<(f64, f64)> = heights
+        .par_iter()
+        .map(|&h| {
+            let run = |hot| run_impact(&config(h, hot)).unwrap().result.rebound_height;
+            (run(true), run(false))
+        })
+        .collect();
+    let (mut worst_rebound, mut worst_injection) = (0.0f64, 0.0f64);
+    for (&(hot, cold), row) in got.iter().zip(&table) {
+        let rebound = (hot / row[1] - 1.0).abs().max((cold / row[2] - 1.0).abs());
+        let injection = ((hot - cold) / (row[1] - row[2]) - 1.0).abs();
+        assert!(
+            rebound <= DEFAULT_ACCURACY && injection <= 0.02,
+            "H = {} m: rebound error {rebound:.3e}, injection error {injection:.3e}",
+            row[0]
+        );
+        worst_rebound = worst_rebound.max(rebound);
+        worst_injection = worst_injection.max(injection);
+    }
+    eprintln!(
+        "printed law, worst errors: rebound {worst_rebound:.3e}, injection {worst_injection:.3e}"
+    );
+}
