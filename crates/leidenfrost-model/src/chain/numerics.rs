@@ -113,13 +113,14 @@ pub(crate) const FIXED_STEP_PER_TRANSIT: f64 = 0.85 * 0.0790;
 /// That law's impacts end with late near-misses of the ringing bottom far closer than
 /// `plane_cut`'s, which a touch or not decides (~3e-3 on the rebound). Measured over the 40
 /// heights of Fig. 4d, hot and cold (`examples/step_rule.rs`), worst rebound / injection errors
-/// against the explicit scheme at dt = 5e-9 s: fixed steps of 1e-6, 5e-7, 3e-7, 1e-7 and 5e-8 s
-/// err by 5.5e-2 / 2.3e-1, 1.3e-2 / 4.7e-2, 8.0e-3 / 2.9e-2, 3.2e-3 / 1.3e-2 and
-/// 2.4e-3 / 9.6e-3; this share with the flight steps of `plane_cut` errs by 1.4e-2 / 4.8e-2
-/// (a near-miss in flight becomes a touch). Against dt = 1e-8 s the worst errors are
-/// 3.5e-3 / 1.4e-2: for this law that step is itself off by 1.2e-3 at 1.22 cm, where a
-/// near-miss comes out right only with steps of 1e-8 s or less (the explicit scheme at 2.5e-9 s
-/// differs from 5e-9 s by 5e-5 there).
+/// of fixed steps of 1e-6, 5e-7 and 3e-7 s against the explicit scheme at dt = 1e-8 s:
+/// 5.5e-2 / 2.3e-1, 1.3e-2 / 4.7e-2, 8.0e-3 / 2.9e-2; of 1e-7 and 5e-8 s against it at
+/// dt = 5e-9 s: 3.2e-3 / 1.3e-2 and 2.4e-3 / 9.6e-3. This share with the flight steps of
+/// `plane_cut` errs by 1.4e-2 / 4.8e-2 against 1e-8 s (a near-miss in flight becomes a
+/// touch); without them, by 3.5e-3 / 1.4e-2 against 1e-8 s and 2.4e-3 / 9.6e-3 against 5e-9 s:
+/// for this law 1e-8 s is itself off by 1.2e-3 at 1.22 cm, where a near-miss comes out right
+/// only with steps of 1e-8 s or less (the explicit scheme at 2.5e-9 s differs from 5e-9 s by
+/// 5e-5 there).
 pub(crate) const PRINTED_STEP_SHARE: f64 = 0.037;
 
 /// Whether the automatic fixed step may grow in free flight under the contact-area law `law`:
