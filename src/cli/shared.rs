@@ -6,7 +6,7 @@ use clap::Args;
 use leidenfrost::error::Result;
 use leidenfrost::output::camera::{Camera, DEFAULT_FPS, DEFAULT_SIZE};
 use leidenfrost::tracks::Arena;
-use leidenfrost::world::plate::{Plate, PlateShape};
+use leidenfrost::world::plate::Plate;
 use leidenfrost::world::scene::Scene;
 use std::path::PathBuf;
 
@@ -42,26 +42,14 @@ impl CacheDirFlag {
     }
 }
 
-/// Where response maps are cached unless `--cache-dir` says: `$LEIDENFROST_CACHE`, else
-/// `$XDG_CACHE_HOME/leidenfrost`, else `~/.cache/leidenfrost`, else a folder in the system's
-/// temporary directory.
-pub fn default_cache_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("LEIDENFROST_CACHE") {
-        return PathBuf::from(d);
-    }
-    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
-        return PathBuf::from(d).join("leidenfrost");
-    }
-    if let Some(h) = std::env::var_os("HOME") {
-        return PathBuf::from(h).join(".cache").join("leidenfrost");
-    }
-    std::env::temp_dir().join("leidenfrost-cache")
-}
-
-/// The response maps' cache directory, `--cache-dir` (`given`) or [`default_cache_dir`],
+/// The response maps' cache directory, `--cache-dir` (`given`) or
+/// [`leidenfrost::output::files::default_cache_dir`],
 /// checked before the work: a directory, or one that can be created.
 pub fn cache_dir(given: Option<&std::path::Path>) -> Result<PathBuf> {
-    let dir = given.map_or_else(default_cache_dir, std::path::Path::to_path_buf);
+    let dir = given.map_or_else(
+        leidenfrost::output::files::default_cache_dir,
+        std::path::Path::to_path_buf,
+    );
     let what = if given.is_some() {
         "--cache-dir"
     } else {
@@ -103,13 +91,5 @@ impl CameraArgs {
 
 /// Where the centres move for the statistics: the plate less a sphere radius.
 pub fn arena_of(scene: &Scene) -> Arena {
-    let inner = scene.plate.radius - scene.sphere.radius();
-    let wall = scene.plate.rim_height > 0.0;
-    match scene.plate.shape {
-        PlateShape::Flat => Arena::Square { half: inner, wall },
-        PlateShape::Dish => Arena::Disc {
-            radius: inner,
-            wall,
-        },
-    }
+    scene.arena()
 }

@@ -199,6 +199,22 @@ fn remove_stale_temporaries(target: &Path) {
     }
 }
 
+/// Where response maps are cached by default: `$LEIDENFROST_CACHE`, else
+/// `$XDG_CACHE_HOME/leidenfrost`, else `~/.cache/leidenfrost`, else a folder in the system's
+/// temporary directory.
+pub fn default_cache_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("LEIDENFROST_CACHE") {
+        return PathBuf::from(d);
+    }
+    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
+        return PathBuf::from(d).join("leidenfrost");
+    }
+    if let Some(h) = std::env::var_os("HOME") {
+        return PathBuf::from(h).join(".cache").join("leidenfrost");
+    }
+    std::env::temp_dir().join("leidenfrost-cache")
+}
+
 /// Checks a directory the command writes into as it goes, created if missing (a cache, an
 /// ensemble's directory; `what` names it): it is a directory, or it does not exist yet and
 /// the nearest existing one above it is a directory, so it can be created. Refusals are bad

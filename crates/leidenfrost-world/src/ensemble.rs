@@ -15,8 +15,10 @@
 //! its members belong to the plan and which were run from something else.
 
 mod files;
+mod keys;
 
 pub use files::*;
+pub use keys::scene_with;
 
 use crate::scene::{Scene, parse_scene};
 use leidenfrost_model::error::{Error, Result};

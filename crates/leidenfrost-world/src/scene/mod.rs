@@ -102,6 +102,20 @@ impl Scene {
         }
     }
 
+    /// Where the centres move, for the track statistics: the plate less a sphere radius, with
+    /// a wall if the plate has a rim.
+    pub fn arena(&self) -> leidenfrost_tracks::Arena {
+        let inner = self.plate.radius - self.sphere.radius();
+        let wall = self.plate.rim_height > 0.0;
+        match self.plate.shape {
+            PlateShape::Flat => leidenfrost_tracks::Arena::Square { half: inner, wall },
+            PlateShape::Dish => leidenfrost_tracks::Arena::Disc {
+                radius: inner,
+                wall,
+            },
+        }
+    }
+
     /// Number of spheres: the explicit ones plus the spawned ones.
     pub fn sphere_count(&self) -> usize {
         self.spheres.len() + self.spawn.map_or(0, |s| s.count)
