@@ -48,6 +48,8 @@ __all__ = [
     "run",
     "track_stats",
     "msd",
+    "render",
+    "calibrate_kicks",
     "model_keys",
     "__version__",
 ]
@@ -490,3 +492,128 @@ def msd(tracks, **options) -> pd.DataFrame:
         index=pd.Index(m["lag_time"], name="lagt"),
     )
     return df
+
+
+def render(
+    scene: Union[Scene, PathLike],
+    out: PathLike,
+    *,
+    truth: Optional[PathLike] = None,
+    fps: Optional[float] = None,
+    width: Optional[int] = None,
+    height: Optional[int] = None,
+    metres_per_pixel: Optional[float] = None,
+    duration: Optional[float] = None,
+    fidelity: Optional[str] = None,
+    jitter_px: float = 0.0,
+    pixel_noise: float = 0.0,
+    blur: float = 0.0,
+    seed: int = 1,
+    threads: Optional[int] = None,
+    cache_dir: Optional[PathLike] = None,
+    progress: bool = True,
+) -> Dict[str, Any]:
+    """Renders the top-down video a camera films of a scene, as ``leidenfrost render``.
+
+    ``out`` ends in ``.mp4`` (H.264) or names a new directory for PNG frames. ``truth``
+    writes the ground truth in trackpy's format (frame, particle, x, y in pixels), which
+    ``pandas.read_csv`` reads for :func:`calibrate_kicks` or :func:`track_stats`. The camera:
+    ``fps`` (default 125), ``width`` x ``height`` pixels (default 1024, even), and
+    ``metres_per_pixel`` (default: the plate fills the image with a 5 % margin); the plate's
+    centre is the image centre. Noise: ``jitter_px`` (localisation), ``pixel_noise`` (grey
+    levels), ``blur`` (the shutter's share of the frame interval).
+
+    Returns the command's JSON (frames, camera, the run's summary). Interrupted, no file is
+    left.
+    """
+    if not isinstance(scene, Scene):
+        scene = Scene.load(scene)
+    options = {
+        "fps": fps,
+        "width": width,
+        "height": height,
+        "metres_per_pixel": metres_per_pixel,
+        "duration": duration,
+        "fidelity": fidelity,
+        "jitter_px": float(jitter_px),
+        "pixel_noise": float(pixel_noise),
+        "blur": float(blur),
+        "seed": int(seed),
+        "threads": threads,
+        "cache_dir": None if cache_dir is None else os.fspath(cache_dir),
+    }
+    text = _call(
+        _native.render,
+        scene._native,
+        os.fspath(out),
+        None if truth is None else os.fspath(truth),
+        json.dumps(options),
+        progress=progress,
+    )
+    return json.loads(text)
+
+
+def calibrate_kicks(
+    video_df,
+    scene: Union[Scene, PathLike],
+    *,
+    fps: Optional[float] = None,
+    metres_per_pixel: Optional[float] = None,
+    width: Optional[int] = None,
+    height: Optional[int] = None,
+    origin_px: Optional[Tuple[float, float]] = None,
+    duration: Optional[float] = None,
+    grid: Optional[int] = None,
+    iterations: Optional[int] = None,
+    repeats: Optional[int] = None,
+    seed: Optional[int] = None,
+    fraction_range: Optional[Tuple[float, float]] = None,
+    retention_range: Optional[Tuple[float, float]] = None,
+    max_lag: Optional[int] = None,
+    fidelity: Optional[str] = None,
+    cache_dir: Optional[PathLike] = None,
+    progress: bool = True,
+) -> Dict[str, Any]:
+    """Fits the plate's lateral kicks (``kicks.fraction``, ``kicks.retention``) of ``scene``
+    to filmed tracks, as ``leidenfrost calibrate-kicks``.
+
+    ``video_df``: trackpy's DataFrame (frame, particle, x, y in pixels, with ``fps`` and
+    ``metres_per_pixel``; ``width`` and ``height`` give the camera's field of view, the plate's
+    centre at the image centre unless ``origin_px``) or the tool's tracks. The search: a grid
+    of ``grid`` points per parameter, then ``iterations`` of Nelder-Mead, ``repeats`` fits with
+    seeds from ``seed``, each evaluation a run of ``duration`` [s] (defaults the command's).
+
+    Returns the command's JSON: ``fit`` holds fraction, retention, their uncertainties, the
+    distances and the goodness of the fit.
+    """
+    if not isinstance(scene, Scene):
+        scene = Scene.load(scene)
+    options = {
+        "metres_per_pixel": metres_per_pixel,
+        "fps": fps,
+        "width": width,
+        "height": height,
+        "origin_px": None if origin_px is None else list(origin_px),
+        "duration": duration,
+        "grid": grid,
+        "iterations": iterations,
+        "repeats": repeats,
+        "seed": seed,
+        "fraction_range": None if fraction_range is None else list(fraction_range),
+        "retention_range": None if retention_range is None else list(retention_range),
+        "max_lag": max_lag,
+        "fidelity": fidelity,
+        "cache_dir": None if cache_dir is None else os.fspath(cache_dir),
+    }
+    text = _call(
+        _native.calibrate_kicks,
+        ("video", _csv(video_df)),
+        scene._native,
+        json.dumps(options),
+        progress=progress,
+    )
+    value = json.loads(text)
+    warning = value["fit"].get("goodness", {}).get("warning")
+    if warning:
+        warnings.warn(warning, stacklevel=2)
+    return value

@@ -7,6 +7,7 @@ mod model;
 mod run;
 mod scene;
 mod stats;
+mod video;
 mod work;
 
 use leidenfrost::chain::{ImpactConfig, run_impact};
@@ -181,5 +182,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::Scene>()?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(stats::track_stats, m)?)?;
+    m.add_function(wrap_pyfunction!(video::render, m)?)?;
+    m.add_function(wrap_pyfunction!(video::calibrate_kicks, m)?)?;
     Ok(())
 }

@@ -66,6 +66,16 @@ impl Observer for Columns {
     }
 }
 
+/// The run's summary (JSON), the reason its response map was rebuilt if it was, and its
+/// tracks, impacts and deaths as columns.
+type RunTables<'py> = (
+    String,
+    Option<String>,
+    Bound<'py, PyDict>,
+    Bound<'py, PyDict>,
+    Bound<'py, PyDict>,
+);
+
 /// What a run gives back: its summary (the command line's JSON) and its tables.
 struct Ran {
     summary: Value,
@@ -91,13 +101,7 @@ pub fn run<'py>(
     threads: Option<usize>,
     cache_dir: Option<PathBuf>,
     progress: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(
-    String,
-    Option<String>,
-    Bound<'py, PyDict>,
-    Bound<'py, PyDict>,
-    Bound<'py, PyDict>,
-)> {
+) -> PyResult<RunTables<'py>> {
     let sc = scene.scene.clone();
     drop(scene);
     let stop = Arc::new(AtomicBool::new(false));
@@ -176,7 +180,20 @@ pub fn run<'py>(
         })
     };
     let ran = blocking(py, progress, Some(stop), work)?.map_err(|e| to_py(py, e))?;
-    let c = ran.columns;
+    let (tracks, impacts, deaths) = tables(py, ran.columns)?;
+    Ok((
+        ran.summary.to_string(),
+        ran.rebuilt,
+        tracks,
+        impacts,
+        deaths,
+    ))
+}
+
+/// The tables as dicts of numpy columns, each vector handed over without a copy.
+type Tables<'py> = (Bound<'py, PyDict>, Bound<'py, PyDict>, Bound<'py, PyDict>);
+
+fn tables(py: Python<'_>, c: Columns) -> PyResult<Tables<'_>> {
     let tracks = PyDict::new(py);
     tracks.set_item("frame", PyArray1::from_vec(py, c.frame))?;
     tracks.set_item("particle", PyArray1::from_vec(py, c.particle))?;
@@ -227,13 +244,7 @@ pub fn run<'py>(
         "mass",
         PyArray1::from_vec(py, de.iter().map(|r| r.mass).collect()),
     )?;
-    Ok((
-        ran.summary.to_string(),
-        ran.rebuilt,
-        tracks,
-        impacts,
-        deaths,
-    ))
+    Ok((tracks, impacts, deaths))
 }
 
 fn number(key: &str, v: &Value) -> Result<f64> {
