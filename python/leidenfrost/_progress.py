@@ -6,18 +6,19 @@ from typing import Callable, Optional
 
 
 class _Bars:
-    """One tqdm bar per piece of work the library reports (a map's build, the run)."""
+    """One tqdm bar per piece of work the library reports (a map's build, the run), the
+    outermost when several are under way."""
 
     def __init__(self, tqdm) -> None:
         self._tqdm = tqdm
         self._bar = None
-        self._what: Optional[str] = None
+        self._piece: Optional[int] = None
 
-    def __call__(self, what: str, done: int, of: int) -> None:
-        if self._bar is None or what != self._what:
+    def __call__(self, what: str, done: int, of: int, piece: int) -> None:
+        if self._bar is None or piece != self._piece:
             self.close()
             self._bar = self._tqdm(total=of, desc=what, leave=False)
-            self._what = what
+            self._piece = piece
         self._bar.n = min(done, of)
         self._bar.refresh()
 

@@ -132,3 +132,18 @@ def test_trackpy_emsd_equals_the_tools_msd(fig1a):
     np.testing.assert_allclose(at.to_numpy(), tools["msd"].to_numpy(), rtol=1e-9, atol=0)
     # Ballistic at the shortest lags, before the kicks and collisions randomise the walk.
     assert tools["msd"].is_monotonic_increasing
+
+
+def test_progress_is_reported_as_the_run_goes():
+    seen = []
+    scene = lf.Scene.load(FIG1A)
+    lf._native.run(scene._native, 4.0, None, None, None, None, lambda *a: seen.append(a))
+    assert len(seen) >= 2
+    what, _, of, piece = seen[0]
+    assert what == "run: world steps" and of == 4000
+    done = [d for w, d, o, p in seen if p == piece]
+    assert done == sorted(done) and done[-1] <= of
+    # progress=True draws tqdm's bar on stderr and returns the same numbers.
+    a = lf.run(scene, duration=0.5, progress=True)
+    b = lf.run(scene, duration=0.5, progress=False)
+    pd.testing.assert_frame_equal(a.tracks, b.tracks, check_exact=True)

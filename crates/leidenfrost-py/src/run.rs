@@ -20,7 +20,6 @@ use std::sync::atomic::AtomicBool;
 const TRAIL_SECONDS: f64 = 0.42;
 
 /// The run's tables as columns, filled as it goes.
-#[derive(Default)]
 struct Columns {
     /// Track sample interval [s], to number the frames.
     interval: f64,
@@ -35,6 +34,34 @@ struct Columns {
     vz: Vec<f64>,
     impacts: Vec<ImpactRow>,
     deaths: Vec<DeathRow>,
+}
+
+/// Most track rows reserved before a run; past it the columns grow as they fill.
+const MAX_RESERVED_ROWS: f64 = 2e8;
+
+impl Columns {
+    /// Columns with room for every sample of `spheres` over `duration` [s] at `interval` [s]:
+    /// filled without reallocating (the peak memory is the table's own).
+    fn reserved(interval: f64, spheres: usize, duration: f64) -> Columns {
+        let samples = (duration / interval).floor() + 1.0;
+        let rows = (samples * spheres as f64).min(MAX_RESERVED_ROWS) as usize;
+        let f = || Vec::with_capacity(rows);
+        let i = || Vec::with_capacity(rows);
+        Columns {
+            interval,
+            frame: i(),
+            t: f(),
+            particle: i(),
+            x: f(),
+            y: f(),
+            z: f(),
+            vx: f(),
+            vy: f(),
+            vz: f(),
+            impacts: Vec::new(),
+            deaths: Vec::new(),
+        }
+    }
 }
 
 impl Observer for Columns {
@@ -141,10 +168,11 @@ pub fn run<'py>(
             }
             None => None,
         };
-        let mut columns = Columns {
-            interval: sc.output.track_interval,
-            ..Columns::default()
-        };
+        let mut columns = Columns::reserved(
+            sc.output.track_interval,
+            sc.sphere_count(),
+            duration.unwrap_or(sc.duration),
+        );
         let opts = RunOptions {
             fidelity,
             duration,

@@ -17,6 +17,8 @@ const POLL: Duration = Duration::from_millis(100);
 
 /// One piece of work the library reports ([`leidenfrost::progress`]).
 struct Piece {
+    /// Its number, in the order the pieces started.
+    id: u64,
     what: String,
     len: u64,
     pos: AtomicU64,
@@ -25,6 +27,9 @@ struct Piece {
 
 /// The pieces of work in progress, newest last.
 static PIECES: Mutex<Vec<Arc<Piece>>> = Mutex::new(Vec::new());
+
+/// The next piece's number.
+static NEXT: AtomicU64 = AtomicU64::new(0);
 
 struct Slot(Arc<Piece>);
 
@@ -48,6 +53,7 @@ struct Pieces;
 impl Reporter for Pieces {
     fn start(&self, len: u64, what: &str) -> Box<dyn Progress> {
         let piece = Arc::new(Piece {
+            id: NEXT.fetch_add(1, Ordering::Relaxed),
             what: what.to_string(),
             len,
             pos: AtomicU64::new(0),
@@ -66,16 +72,16 @@ pub fn install() {
     leidenfrost::progress::install(Box::new(Pieces));
 }
 
-/// The newest unfinished piece of work: (what, done, of).
-fn current() -> Option<(String, u64, u64)> {
+/// The oldest unfinished piece of work (the outermost, when pieces run inside others or side
+/// by side): (what, done, of, its number).
+fn current() -> Option<(String, u64, u64, u64)> {
     let p = PIECES.lock().ok()?;
     p.iter()
-        .rev()
         .find(|p| !p.done.load(Ordering::Relaxed))
-        .map(|p| (p.what.clone(), p.pos.load(Ordering::Relaxed), p.len))
+        .map(|p| (p.what.clone(), p.pos.load(Ordering::Relaxed), p.len, p.id))
 }
 
-/// Runs `work` without the GIL. `progress(what, done, of)` is called from the calling thread
+/// Runs `work` without the GIL. `progress(what, done, of, piece)` is called from the calling thread
 /// while it runs. On a signal's exception (KeyboardInterrupt), `stop` is set and the work
 /// waited for, so that it removes what it had begun to write; work without a stop flag is left
 /// to finish on its own thread (it writes nothing) and the exception raised at once.
@@ -92,7 +98,7 @@ pub fn blocking<T: Send + 'static>(
             let _ = tx.send(work());
         })
         .map_err(|e| PyRuntimeError::new_err(format!("cannot start a thread: {e}")))?;
-    let mut shown: Option<(String, u64, u64)> = None;
+    let mut shown: Option<(String, u64, u64, u64)> = None;
     let mut rx = rx;
     loop {
         let (got, back) = py.detach(move || (rx.recv_timeout(POLL), rx));
@@ -108,7 +114,7 @@ pub fn blocking<T: Send + 'static>(
         }
         let reported = match (progress, current()) {
             (Some(cb), Some(now)) if shown.as_ref() != Some(&now) => {
-                let r = cb.call1((now.0.clone(), now.1, now.2)).map(|_| ());
+                let r = cb.call1((now.0.clone(), now.1, now.2, now.3)).map(|_| ());
                 shown = Some(now);
                 r
             }
