@@ -6,7 +6,8 @@ the hand-over of a large tracks table.
 1. For scenes/fig1a.toml (20 s, live chains) and scenes/crowd.toml (500 spheres, 5 s, map):
    the wall time of `leidenfrost.run(scene)` (the call, its tables as DataFrames) against the
    command line's process writing the same tables (`run --json --no-scene-outputs --tracks
-   --impacts`), alternated, medians over the repeats; and each run's own `wall_seconds`.
+   --impacts`) and writing none (`run --json --no-scene-outputs`), alternated, medians over the
+   repeats; and each run's own `wall_seconds`.
 2. A run of 10 million track rows (2000 spheres, 1 ms samples, 5 s, restitution): the time
    from the end of the world's steps to the DataFrame (the call's time less the run's own
    wall time), and the process's peak memory against the table's own bytes.
@@ -37,7 +38,7 @@ def median(xs):
 def overhead(binary, scene_path, duration, repeats):
     scene = lf.Scene.load(scene_path)
     lf.run(scene, duration=duration, progress=False)  # the map's cache, the page cache
-    py, cli, py_own, cli_own = [], [], [], []
+    py, cli, bare, py_own, cli_own = [], [], [], [], []
     with tempfile.TemporaryDirectory() as d:
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -52,6 +53,13 @@ def overhead(binary, scene_path, duration, repeats):
             )
             cli.append(time.perf_counter() - t0)
             cli_own.append(json.loads(p.stdout)["wall_seconds"])
+            t0 = time.perf_counter()
+            subprocess.run(
+                [binary, "run", str(scene_path), "--duration", str(duration), "--json",
+                 "--no-scene-outputs"],
+                capture_output=True, text=True, check=True,
+            )
+            bare.append(time.perf_counter() - t0)
     return {
         "scene": str(scene_path.relative_to(ROOT)),
         "duration": duration,
@@ -59,6 +67,8 @@ def overhead(binary, scene_path, duration, repeats):
         "python_call_s": median(py),
         "cli_process_s": median(cli),
         "overhead": median(py) / median(cli) - 1.0,
+        "cli_without_tables_s": median(bare),
+        "overhead_over_cli_without_tables": median(py) / median(bare) - 1.0,
         "python_run_wall_s": median(py_own),
         "cli_run_wall_s": median(cli_own),
     }
