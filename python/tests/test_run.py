@@ -147,3 +147,11 @@ def test_progress_is_reported_as_the_run_goes():
     a = lf.run(scene, duration=0.5, progress=True)
     b = lf.run(scene, duration=0.5, progress=False)
     pd.testing.assert_frame_equal(a.tracks, b.tracks, check_exact=True)
+
+
+def test_a_polars_dataframe_gives_the_same_statistics(fig1a):
+    pl = pytest.importorskip("polars")
+    frame = pl.from_pandas(fig1a.tracks)
+    assert lf.track_stats(frame, max_lag=30, progress=False) == lf.track_stats(
+        fig1a.tracks, max_lag=30, progress=False
+    )
