@@ -338,6 +338,7 @@ def run(
     progress: bool = True,
     *,
     cache_dir: Optional[PathLike] = None,
+    camera: Optional[Dict[str, Any]] = None,
 ) -> Run:
     """Runs a scene in the many-sphere world, as ``leidenfrost run``, keeping its tables.
 
@@ -352,6 +353,11 @@ def run(
         it).
     cache_dir : the response maps' cache (default as the command line's: $LEIDENFROST_CACHE,
         else $XDG_CACHE_HOME/leidenfrost, else ~/.cache/leidenfrost).
+    camera : film the tracks instead: ``{"fps": 125, "width": 1024, "height": 1024,
+        "metres_per_pixel": ...}`` (each optional; by default the plate fills the image with a
+        5 % margin, its centre at the image centre). ``tracks`` is then trackpy's table as
+        ``run --tracks-format trackpy`` writes it: frame, particle, x, y in the camera's pixels
+        (y down) at its frames, the spheres it sees, and t = frame / fps [s].
 
     Ctrl-C stops the run within a world step, removes the recording begun and raises
     ``KeyboardInterrupt``.
@@ -367,6 +373,7 @@ def run(
         rrd_path,
         threads,
         None if cache_dir is None else os.fspath(cache_dir),
+        None if camera is None else json.dumps(camera),
         progress=progress,
     )
     if rebuilt is not None:
@@ -376,7 +383,7 @@ def run(
         pd.DataFrame(tracks, copy=False),
         pd.DataFrame(impacts, copy=False),
         pd.DataFrame(deaths, copy=False),
-        scene.track_interval,
+        scene.track_interval if camera is None else 1.0 / float(camera.get("fps", 125.0)),
         rrd_path,
     )
 

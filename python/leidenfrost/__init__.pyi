@@ -89,6 +89,7 @@ def run(
     progress: bool = True,
     *,
     cache_dir: Optional[PathLike] = None,
+    camera: Optional[Dict[str, Any]] = None,
 ) -> Run: ...
 def track_stats(
     tracks: Any,

@@ -31,6 +31,12 @@ def test_run_equals_the_command_lines_run(cli, tmp_path, fig1a):
     for c in ["t", "x", "y", "z", "vx", "vy", "vz"]:
         np.testing.assert_array_equal(t[c].to_numpy(), tracks[c].to_numpy())
     np.testing.assert_array_equal(t["particle"].to_numpy(), tracks["id"].to_numpy())
+    # SI units: at frame 0 each centre is its listed start, z = the bottom's height + a radius.
+    start = t[t["frame"] == 0]
+    scene = lf.Scene.load(FIG1A).to_dict()
+    r = scene["sphere"]["diameter"] / 2
+    np.testing.assert_allclose(start["z"], [s["position"][2] + r for s in scene["spheres"]], rtol=1e-12)
+    np.testing.assert_allclose(start["x"], [s["position"][0] for s in scene["spheres"]], rtol=1e-12)
     # frame = t / interval, whole.
     np.testing.assert_allclose(t["frame"] * fig1a.frame_interval, t["t"], rtol=0, atol=1e-12)
     impacts = pd.read_csv(paths["impacts"])
@@ -137,7 +143,7 @@ def test_trackpy_emsd_equals_the_tools_msd(fig1a):
 def test_progress_is_reported_as_the_run_goes():
     seen = []
     scene = lf.Scene.load(FIG1A)
-    lf._native.run(scene._native, 4.0, None, None, None, None, lambda *a: seen.append(a))
+    lf._native.run(scene._native, 4.0, None, None, None, None, None, lambda *a: seen.append(a))
     assert len(seen) >= 2
     what, _, of, piece = seen[0]
     assert what == "run: world steps" and of == 4000
@@ -155,3 +161,22 @@ def test_a_polars_dataframe_gives_the_same_statistics(fig1a):
     assert lf.track_stats(frame, max_lag=30, progress=False) == lf.track_stats(
         fig1a.tracks, max_lag=30, progress=False
     )
+
+
+def test_a_camera_films_the_tracks_as_the_command_lines_trackpy_format(cli, tmp_path):
+    camera = {"fps": 60.0, "width": 256, "height": 256}
+    r = lf.run(FIG1A, duration=2.0, camera=camera, progress=False)
+    path = tmp_path / "tp.csv"
+    want = cli("run", FIG1A, "--duration", "2", "--json", "--no-scene-outputs", "--tracks", path,
+               "--tracks-format", "trackpy", "--fps", "60", "--width", "256", "--height", "256")
+    assert without_wall(r.summary) == without_wall(want)
+    csv = pd.read_csv(path)
+    assert list(r.tracks.columns) == ["frame", "particle", "x", "y", "t"]
+    for c in ["frame", "particle", "x", "y"]:
+        np.testing.assert_array_equal(r.tracks[c].to_numpy(), csv[c].to_numpy())
+    assert r.tracks["frame"].max() == 120 and r.frame_interval == 1 / 60
+    np.testing.assert_array_equal(r.tracks["t"], r.tracks["frame"] / 60.0)
+    # Pixels: the plate's centre at the image centre, inside the image.
+    assert r.tracks["x"].between(-0.5, 255.5).all() and r.tracks["y"].between(-0.5, 255.5).all()
+    with pytest.raises(lf.SceneError, match="width"):
+        lf.run(FIG1A, duration=0.1, camera={"width": 255}, progress=False)

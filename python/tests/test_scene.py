@@ -71,3 +71,8 @@ def test_a_scene_from_a_string_names_its_source():
         lf.Scene.from_toml("duration = -1.0\n[[spheres]]\nposition = [0, 0, 0.01]\n", "mine")
     with pytest.raises(lf.SceneError, match="<string> line 1"):
         lf.Scene.from_toml("duration = = 1")
+
+
+def test_a_missing_file_is_a_file_not_found_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nothing.toml"):
+        lf.Scene.load(tmp_path / "nothing.toml")

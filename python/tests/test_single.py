@@ -77,5 +77,7 @@ def test_bad_model_keywords_raise_the_command_lines_message(cli):
         lf.impact(youngs_modulus=1e5, progress=False)
     with pytest.raises(lf.SceneError, match="height"):
         lf.impact(height=-1.0, progress=False)
+    with pytest.raises(lf.SceneError, match="to_height"):
+        lf.sweep(from_height=0.05, to_height=0.01, progress=False)
     with pytest.raises(lf.SceneError, match="accuracy"):
         lf.impact(dt=1e-7, accuracy=1e-3, progress=False)

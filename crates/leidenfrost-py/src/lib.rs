@@ -124,7 +124,14 @@ fn sweep(
             to: to_height,
             points,
         };
-        let heights = plan.heights()?;
+        // The plan's keys by the keywords' names.
+        let heights = plan.heights().map_err(|e| {
+            e.named_key(|k| match k {
+                "from" => "from_height".into(),
+                "to" => "to_height".into(),
+                k => k.into(),
+            })
+        })?;
         let (params, n_choice) = level_of_detail(params, &num, n_auto)?;
         let runs = studies::sweep_runs(&params, &heights);
         let results = studies::run_impacts("sweep: impacts", &num, &runs)?;

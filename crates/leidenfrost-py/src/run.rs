@@ -4,6 +4,7 @@ use crate::scene::Scene;
 use crate::work::{blocking, to_py};
 use leidenfrost::bounce::{BounceConfig, Experiment, Fluctuations, PAPER_MASS_LOSS, Stop};
 use leidenfrost::error::{Error, Result, check_range};
+use leidenfrost::output::camera::{FrameSampler, FrameSink};
 use leidenfrost::output::files::{Outputs, check_directory, default_cache_dir};
 use leidenfrost::output::recording::{self, Recorder};
 use leidenfrost::world::scene::{self, Fidelity};
@@ -23,6 +24,8 @@ const TRAIL_SECONDS: f64 = 0.42;
 struct Columns {
     /// Track sample interval [s], to number the frames.
     interval: f64,
+    /// Whether the world's track samples are kept.
+    keep_tracks: bool,
     frame: Vec<i64>,
     t: Vec<f64>,
     particle: Vec<i64>,
@@ -34,6 +37,36 @@ struct Columns {
     vz: Vec<f64>,
     impacts: Vec<ImpactRow>,
     deaths: Vec<DeathRow>,
+}
+
+/// trackpy's table as a camera films it: each frame's spheres in view, in its pixels.
+struct PixelColumns {
+    camera: leidenfrost::output::camera::Camera,
+    frame: Vec<i64>,
+    particle: Vec<i64>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl FrameSink for PixelColumns {
+    fn sample(
+        &mut self,
+        frame: u64,
+        _sub: u32,
+        _t: f64,
+        spheres: &[(usize, [f64; 3])],
+    ) -> Result<()> {
+        for &(id, c) in spheres {
+            let (col, row) = self.camera.pixel(c[0], c[1]);
+            if self.camera.sees(col, row) {
+                self.frame.push(frame as i64);
+                self.particle.push(id as i64);
+                self.x.push(col);
+                self.y.push(row);
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Most track rows reserved before a run; past it the columns grow as they fill.
@@ -49,6 +82,7 @@ impl Columns {
         let i = || Vec::with_capacity(rows);
         Columns {
             interval,
+            keep_tracks: true,
             frame: i(),
             t: f(),
             particle: i(),
@@ -66,6 +100,9 @@ impl Columns {
 
 impl Observer for Columns {
     fn tracks(&mut self, t: f64, rows: &[TrackRow]) -> Result<()> {
+        if !self.keep_tracks {
+            return Ok(());
+        }
         // Samples fall on whole multiples of the interval.
         let frame = (t / self.interval).round() as i64;
         for r in rows {
@@ -108,13 +145,14 @@ struct Ran {
     summary: Value,
     rebuilt: Option<String>,
     columns: Columns,
+    pixels: Option<PixelColumns>,
 }
 
 /// Runs `scene` (`leidenfrost run --json`), keeping the tables; writes the recording to
 /// `rrd` if given. Interrupted (Ctrl-C), it stops within a world step, removes the recording
 /// it had begun and raises KeyboardInterrupt.
 #[pyfunction]
-#[pyo3(signature = (scene, duration, fidelity, rrd, threads, cache_dir, progress))]
+#[pyo3(signature = (scene, duration, fidelity, rrd, threads, cache_dir, camera, progress))]
 #[allow(
     clippy::too_many_arguments,
     reason = "the Python call's keywords, one each"
@@ -127,8 +165,16 @@ pub fn run<'py>(
     rrd: Option<PathBuf>,
     threads: Option<usize>,
     cache_dir: Option<PathBuf>,
+    camera: Option<&str>,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<RunTables<'py>> {
+    let camera: Option<crate::video::CameraOptions> = match camera {
+        Some(c) => Some(
+            serde_json::from_str(c)
+                .map_err(|e| crate::work::scene_error(py, format!("invalid camera option: {e}")))?,
+        ),
+        None => None,
+    };
     let sc = scene.scene.clone();
     drop(scene);
     let stop = Arc::new(AtomicBool::new(false));
@@ -148,6 +194,7 @@ pub fn run<'py>(
             })?),
             None => None,
         };
+        let camera = camera.map(|c| c.camera(&sc.plate)).transpose()?;
         let cache = cache_dir.unwrap_or_else(default_cache_dir);
         check_directory("cache_dir", &cache)?;
         let mut out = Outputs::new();
@@ -168,11 +215,32 @@ pub fn run<'py>(
             }
             None => None,
         };
+        // Filmed by a camera, the tracks are its frames in its pixels (as `run --tracks-format
+        // trackpy`), and the world's own samples are not kept.
         let mut columns = Columns::reserved(
             sc.output.track_interval,
-            sc.sphere_count(),
+            if camera.is_some() {
+                0
+            } else {
+                sc.sphere_count()
+            },
             duration.unwrap_or(sc.duration),
         );
+        columns.keep_tracks = camera.is_none();
+        let mut film = camera.map(|cam| {
+            FrameSampler::new(
+                cam,
+                1,
+                0.0,
+                PixelColumns {
+                    camera: cam,
+                    frame: Vec::new(),
+                    particle: Vec::new(),
+                    x: Vec::new(),
+                    y: Vec::new(),
+                },
+            )
+        });
         let opts = RunOptions {
             fidelity,
             duration,
@@ -182,6 +250,9 @@ pub fn run<'py>(
         };
         let summary = {
             let mut observers: Vec<&mut dyn Observer> = vec![&mut columns];
+            if let Some(f) = film.as_mut() {
+                observers.push(f);
+            }
             if let Some(rec) = recorder.as_mut() {
                 observers.insert(0, rec);
             }
@@ -205,10 +276,21 @@ pub fn run<'py>(
             summary: serde_json::to_value(&s).expect("summary serialises"),
             rebuilt,
             columns,
+            pixels: film.map(|f| f.sink),
         })
     };
     let ran = blocking(py, progress, Some(stop), work)?.map_err(|e| to_py(py, e))?;
-    let (tracks, impacts, deaths) = tables(py, ran.columns)?;
+    let (mut tracks, impacts, deaths) = tables(py, ran.columns)?;
+    if let Some(p) = ran.pixels {
+        let fps = p.camera.fps;
+        let t: Vec<f64> = p.frame.iter().map(|&f| f as f64 / fps).collect();
+        tracks = PyDict::new(py);
+        tracks.set_item("frame", PyArray1::from_vec(py, p.frame))?;
+        tracks.set_item("particle", PyArray1::from_vec(py, p.particle))?;
+        tracks.set_item("x", PyArray1::from_vec(py, p.x))?;
+        tracks.set_item("y", PyArray1::from_vec(py, p.y))?;
+        tracks.set_item("t", PyArray1::from_vec(py, t))?;
+    }
     Ok((
         ran.summary.to_string(),
         ran.rebuilt,

@@ -23,7 +23,7 @@ use std::sync::atomic::AtomicBool;
 /// The camera's options (the command line's camera flags).
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
-struct CameraOptions {
+pub struct CameraOptions {
     fps: Option<f64>,
     width: Option<u32>,
     height: Option<u32>,
@@ -31,7 +31,8 @@ struct CameraOptions {
 }
 
 impl CameraOptions {
-    fn camera(&self, plate: &leidenfrost::world::plate::Plate) -> Result<Camera> {
+    /// The camera over `plate`, validated (keys named as the options).
+    pub fn camera(&self, plate: &leidenfrost::world::plate::Plate) -> Result<Camera> {
         use leidenfrost::output::camera::{DEFAULT_FPS, DEFAULT_SIZE};
         let mut cam = Camera::fitting(
             plate,

@@ -4,7 +4,9 @@
 
 use leidenfrost::error::Error;
 use leidenfrost::progress::{Progress, Reporter};
-use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError,
+};
 use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{RecvTimeoutError, channel};
@@ -130,13 +132,19 @@ pub fn blocking<T: Send + 'static>(
     }
 }
 
-/// The library's error as Python's: bad input a `ValueError` (a [`scene_error`] for scenes),
-/// an interruption `KeyboardInterrupt`, I/O an `OSError`, the rest a `RuntimeError`.
+/// The library's error as Python's: bad input a [`scene_error`] (a `ValueError`), except a file
+/// that cannot be read (an `OSError`, `FileNotFoundError` if absent); an interruption
+/// `KeyboardInterrupt`; a failed write an `OSError`; the rest a `RuntimeError`.
 pub fn to_py(py: Python<'_>, e: Error) -> PyErr {
     let message = e.to_string();
     match e {
         Error::Interrupted(_) => PyKeyboardInterrupt::new_err(message),
-        Error::Io { .. } | Error::Output { .. } => PyOSError::new_err(message),
+        Error::Input { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+            PyFileNotFoundError::new_err(message)
+        }
+        Error::Io { .. } | Error::Output { .. } | Error::Input { .. } => {
+            PyOSError::new_err(message)
+        }
         e if e.is_bad_input() => scene_error(py, message),
         _ => PyRuntimeError::new_err(message),
     }

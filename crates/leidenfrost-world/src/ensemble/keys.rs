@@ -83,7 +83,7 @@ pub fn scene_with(
 mod tests {
     use super::*;
 
-    const BASE: &str = "duration = 1.0\n[spawn]\ncount = 3\nregion = 0.05\ndrop_height = 0.02\n";
+    const BASE: &str = "duration = 1.0\n[spawn]\ncount = 3\nregion = [-0.05, 0.05, -0.05, 0.05]\ndrop_height = [0.01, 0.02]\n";
 
     #[test]
     fn a_changed_key_is_checked_and_named_as_changed() {
