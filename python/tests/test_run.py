@@ -31,12 +31,13 @@ def test_run_equals_the_command_lines_run(cli, tmp_path, fig1a):
     for c in ["t", "x", "y", "z", "vx", "vy", "vz"]:
         np.testing.assert_array_equal(t[c].to_numpy(), tracks[c].to_numpy())
     np.testing.assert_array_equal(t["particle"].to_numpy(), tracks["id"].to_numpy())
-    # SI units: at frame 0 each centre is its listed start, z = the bottom's height + a radius.
+    # SI units: at frame 0 each centre is its listed start, z = the bottom's height + a radius
+    # (to rapier's single precision).
     start = t[t["frame"] == 0]
     scene = lf.Scene.load(FIG1A).to_dict()
     r = scene["sphere"]["diameter"] / 2
-    np.testing.assert_allclose(start["z"], [s["position"][2] + r for s in scene["spheres"]], rtol=1e-12)
-    np.testing.assert_allclose(start["x"], [s["position"][0] for s in scene["spheres"]], rtol=1e-12)
+    np.testing.assert_allclose(start["z"], [s["position"][2] + r for s in scene["spheres"]], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(start["x"], [s["position"][0] for s in scene["spheres"]], rtol=0, atol=1e-7)
     # frame = t / interval, whole.
     np.testing.assert_allclose(t["frame"] * fig1a.frame_interval, t["t"], rtol=0, atol=1e-12)
     impacts = pd.read_csv(paths["impacts"])

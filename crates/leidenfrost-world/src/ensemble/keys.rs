@@ -99,15 +99,15 @@ mod tests {
         let e = scene_with(
             BASE,
             "s.toml",
-            &[("kicks.fraction".into(), Value::Float(3.0))],
+            &[("kicks.fraction".into(), Value::Float(11.0))],
             named,
         )
         .unwrap_err()
         .to_string();
-        assert!(e.starts_with("invalid set kicks.fraction = 3"), "{e}");
+        assert!(e.starts_with("invalid set kicks.fraction = 11"), "{e}");
         // A key the base sets keeps its line when another key is changed.
         let e = scene_with(
-            "duration = -1.0\n",
+            "duration = -1.0\n[[spheres]]\nposition = [0.0, 0.0, 0.01]\n",
             "s.toml",
             &[("seed".into(), Value::Integer(2))],
             named,
