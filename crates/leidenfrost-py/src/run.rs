@@ -48,6 +48,20 @@ struct PixelColumns {
     y: Vec<f64>,
 }
 
+impl PixelColumns {
+    /// Empty columns, sampled at the camera's frames.
+    fn sampler(camera: leidenfrost::output::camera::Camera) -> FrameSampler<PixelColumns> {
+        let sink = PixelColumns {
+            camera,
+            frame: Vec::new(),
+            particle: Vec::new(),
+            x: Vec::new(),
+            y: Vec::new(),
+        };
+        FrameSampler::new(camera, 1, 0.0, sink)
+    }
+}
+
 impl FrameSink for PixelColumns {
     fn sample(
         &mut self,
@@ -179,106 +193,15 @@ pub fn run<'py>(
     drop(scene);
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
-    let work = move || -> Result<Ran> {
-        sim::check_threads(threads.unwrap_or(0))?;
-        if let Some(d) = duration {
-            scene::check_duration(d)?;
-        }
-        let fidelity = match fidelity {
-            Some(f) => Some(f.parse::<Fidelity>().map_err(|why| {
-                Error::invalid(
-                    "fidelity",
-                    &f,
-                    &format!("one of {:?} ({why})", Fidelity::NAMES),
-                )
-            })?),
-            None => None,
-        };
-        let camera = camera.map(|c| c.camera(&sc.plate)).transpose()?;
-        let cache = cache_dir.unwrap_or_else(default_cache_dir);
-        check_directory("cache_dir", &cache)?;
-        let mut out = Outputs::new();
-        let mut recorder = match &rrd {
-            Some(p) if !recording::AVAILABLE => {
-                return Err(Error::invalid("rrd", p.display(), recording::ABSENT));
-            }
-            Some(p) => {
-                out.check("rrd", p)?;
-                let radii = vec![sc.sphere.radius(); sc.sphere_count()];
-                Some(Recorder::staged(
-                    &mut out,
-                    p,
-                    &sc.plate,
-                    &radii,
-                    TRAIL_SECONDS,
-                )?)
-            }
-            None => None,
-        };
-        // Filmed by a camera, the tracks are its frames in its pixels (as `run --tracks-format
-        // trackpy`), and the world's own samples are not kept.
-        let mut columns = Columns::reserved(
-            sc.output.track_interval,
-            if camera.is_some() {
-                0
-            } else {
-                sc.sphere_count()
-            },
-            duration.unwrap_or(sc.duration),
-        );
-        columns.keep_tracks = camera.is_none();
-        let mut film = camera.map(|cam| {
-            FrameSampler::new(
-                cam,
-                1,
-                0.0,
-                PixelColumns {
-                    camera: cam,
-                    frame: Vec::new(),
-                    particle: Vec::new(),
-                    x: Vec::new(),
-                    y: Vec::new(),
-                },
-            )
-        });
-        let opts = RunOptions {
-            fidelity,
-            duration,
-            interrupt: Some(flag.clone()),
-            threads: threads.unwrap_or(0),
-            cache_dir: Some(cache),
-        };
-        let summary = {
-            let mut observers: Vec<&mut dyn Observer> = vec![&mut columns];
-            if let Some(f) = film.as_mut() {
-                observers.push(f);
-            }
-            if let Some(rec) = recorder.as_mut() {
-                observers.insert(0, rec);
-            }
-            sim::run(&sc, &opts, &mut observers)
-        };
-        let closed = recorder.map(Recorder::finish);
-        let s = summary?;
-        if s.interrupted {
-            // Nothing committed: the recording's temporary file goes with `out`.
-            return Err(Error::Interrupted("the run".into()));
-        }
-        if let Some(c) = closed {
-            c?;
-        }
-        out.commit()?;
-        let rebuilt = match &s.map_source {
-            Some(leidenfrost::world::response::MapSource::Rebuilt(why)) => Some(why.clone()),
-            _ => None,
-        };
-        Ok(Ran {
-            summary: serde_json::to_value(&s).expect("summary serialises"),
-            rebuilt,
-            columns,
-            pixels: film.map(|f| f.sink),
-        })
+    let request = Request {
+        duration,
+        fidelity,
+        rrd,
+        threads,
+        cache_dir,
+        camera,
     };
+    let work = move || execute(&sc, request, &flag);
     let ran = blocking(py, progress, Some(stop), work)?.map_err(|e| to_py(py, e))?;
     let (mut tracks, impacts, deaths) = tables(py, ran.columns)?;
     if let Some(p) = ran.pixels {
@@ -298,6 +221,118 @@ pub fn run<'py>(
         impacts,
         deaths,
     ))
+}
+
+/// What `run` asks for besides the scene.
+struct Request {
+    duration: Option<f64>,
+    fidelity: Option<String>,
+    rrd: Option<PathBuf>,
+    threads: Option<usize>,
+    cache_dir: Option<PathBuf>,
+    camera: Option<crate::video::CameraOptions>,
+}
+
+/// The run of `sc` for `r`, stopped by `flag`: its outputs committed, or (interrupted, failed)
+/// none left.
+fn execute(
+    sc: &leidenfrost::world::scene::Scene,
+    r: Request,
+    flag: &Arc<AtomicBool>,
+) -> Result<Ran> {
+    let Request {
+        duration,
+        fidelity,
+        rrd,
+        threads,
+        cache_dir,
+        camera,
+    } = r;
+    sim::check_threads(threads.unwrap_or(0))?;
+    if let Some(d) = duration {
+        scene::check_duration(d)?;
+    }
+    let fidelity = match fidelity {
+        Some(f) => Some(f.parse::<Fidelity>().map_err(|why| {
+            Error::invalid(
+                "fidelity",
+                &f,
+                &format!("one of {:?} ({why})", Fidelity::NAMES),
+            )
+        })?),
+        None => None,
+    };
+    let camera = camera.map(|c| c.camera(&sc.plate)).transpose()?;
+    let cache = cache_dir.unwrap_or_else(default_cache_dir);
+    check_directory("cache_dir", &cache)?;
+    let mut out = Outputs::new();
+    let mut recorder = match &rrd {
+        Some(p) if !recording::AVAILABLE => {
+            return Err(Error::invalid("rrd", p.display(), recording::ABSENT));
+        }
+        Some(p) => {
+            out.check("rrd", p)?;
+            let radii = vec![sc.sphere.radius(); sc.sphere_count()];
+            Some(Recorder::staged(
+                &mut out,
+                p,
+                &sc.plate,
+                &radii,
+                TRAIL_SECONDS,
+            )?)
+        }
+        None => None,
+    };
+    // Filmed by a camera, the tracks are its frames in its pixels (as `run --tracks-format
+    // trackpy`), and the world's own samples are not kept.
+    let mut columns = Columns::reserved(
+        sc.output.track_interval,
+        if camera.is_some() {
+            0
+        } else {
+            sc.sphere_count()
+        },
+        duration.unwrap_or(sc.duration),
+    );
+    columns.keep_tracks = camera.is_none();
+    let mut film = camera.map(PixelColumns::sampler);
+    let opts = RunOptions {
+        fidelity,
+        duration,
+        interrupt: Some(flag.clone()),
+        threads: threads.unwrap_or(0),
+        cache_dir: Some(cache),
+    };
+    let summary = {
+        let mut observers: Vec<&mut dyn Observer> = vec![&mut columns];
+        if let Some(f) = film.as_mut() {
+            observers.push(f);
+        }
+        if let Some(rec) = recorder.as_mut() {
+            observers.insert(0, rec);
+        }
+        sim::run(sc, &opts, &mut observers)
+    };
+    let closed = recorder.map(Recorder::finish);
+    let s = summary?;
+    if s.interrupted {
+        // Nothing committed: the recording's temporary file goes with `out`.
+        return Err(Error::Interrupted("the run".into()));
+    }
+    if let Some(c) = closed {
+        c?;
+    }
+    out.commit()?;
+    let rebuilt = match &s.map_source {
+        Some(leidenfrost::world::response::MapSource::Rebuilt(why)) => Some(why.clone()),
+        _ => None,
+    };
+    Ok(Ran {
+        summary: serde_json::to_value(&s).expect("summary serialises"),
+        rebuilt,
+        columns,
+        pixels: film.map(|f| f.sink),
+    })
 }
 
 /// The tables as dicts of numpy columns, each vector handed over without a copy.
