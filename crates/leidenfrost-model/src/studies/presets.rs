@@ -171,6 +171,7 @@ impl TradeoffSetting {
                 policy,
                 dt: None,
                 accuracy,
+                ..Numerics::default()
             },
         }
     }

@@ -268,6 +268,7 @@ impl Model {
             policy: self.policy,
             dt: self.dt,
             accuracy: self.accuracy,
+            ..Numerics::default()
         }
     }
 }
