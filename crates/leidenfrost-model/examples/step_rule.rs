@@ -8,7 +8,7 @@
 //!     [--contact-area plane_cut|printed] [--alpha PA_PER_S] [--kappa N] [--n N] \
 //!     [--mass KG (the sphere aged to this mass, as the world ages it)] \
 //!     [--accuracy A,B,...] [--dt S,...] [--policy fixed|adaptive] [--cache FILE] \
-//!     [--reference-dt S (default 1e-8)] [--gap-step-share S (Numerics::gap_step_share)]
+//!     [--reference-dt S (default 1e-8)]
 //! ```
 //!
 //! Prints, per setting, the worst relative rebound error (hot or cold) and injection error
@@ -41,7 +41,6 @@ fn main() {
     let mut policy = StepPolicy::Fixed;
     let mut cache: Option<String> = None;
     let mut reference_dt = REFERENCE_DT;
-    let mut gap_step_share = None;
     let args: Vec<String> = std::env::args().skip(1).collect();
     for pair in args.chunks(2) {
         let value = pair.get(1).expect("every flag takes a value");
@@ -56,7 +55,6 @@ fn main() {
             "--policy" => policy = value.parse().unwrap(),
             "--cache" => cache = Some(value.clone()),
             "--reference-dt" => reference_dt = value.parse().unwrap(),
-            "--gap-step-share" => gap_step_share = Some(value.parse().unwrap()),
             other => panic!("unknown flag {other}"),
         }
     }
@@ -82,7 +80,6 @@ fn main() {
                 Numerics {
                     policy,
                     accuracy: a,
-                    gap_step_share,
                     ..Numerics::default()
                 },
             )

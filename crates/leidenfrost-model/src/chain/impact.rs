@@ -333,7 +333,7 @@ impl ImpactRun {
         dt_halvings: u32,
         start: Instant,
     ) -> Result<ImpactRun> {
-        let mut chain = Chain::new(
+        let chain = Chain::new(
             cfg.params,
             cfg.numerics.stepper,
             cfg.hot,
@@ -341,8 +341,6 @@ impl ImpactRun {
             0.0,
             -cfg.impact_speed,
         )?;
-        chain.rescale_corrections = cfg.numerics.gap_step_share.is_some()
-            && cfg.numerics.effective_policy() == StepPolicy::Fixed;
         Ok(ImpactRun {
             cfg: cfg.clone(),
             automatic,
@@ -472,21 +470,11 @@ impl ImpactRun {
                 StepPolicy::Fixed => {
                     let chain = &self.chain;
                     let grows = super::numerics::flight_steps_grow(self.cfg.params.contact_area);
-                    // Shares of the stability limit are halved with the step, should the
-                    // chain have folded.
-                    let halved = 0.5f64.powi(self.dt_halvings as i32);
                     let h = if self.automatic && grows && chain.in_free_flight() {
-                        let share = FIXED_FLIGHT_STABILITY_SHARE * halved;
+                        // Halved with the step, should the chain have folded.
+                        let share =
+                            FIXED_FLIGHT_STABILITY_SHARE * 0.5f64.powi(self.dt_halvings as i32);
                         self.dt.max(share * chain.stability_limit())
-                    } else if let Some(share) = self.cfg.numerics.gap_step_share
-                        && self.automatic
-                        && grows
-                        && !chain.in_contact()
-                    {
-                        let big = self.dt.max(share * halved * chain.stability_limit());
-                        // The bottom cannot reach the plate within two such steps.
-                        let reach = 2.0 * big * (-chain.bottom_velocity()).max(0.0);
-                        if chain.gap() > reach { big } else { self.dt }
                     } else {
                         self.dt
                     };

@@ -122,12 +122,6 @@ pub struct Chain {
     /// Estimate of the local error of the heights in the last call to `step` [m] (see
     /// [`Chain::step`]).
     pub last_error: f64,
-    /// Opt-in (implicit stepper, no rollbacks): rescale the springs' corrected tensions when
-    /// a sub-step's length differs from the last one's, so that each half-kick carries its own
-    /// step's correction (the correction is h^2/12 times the raw tensions' curvature term).
-    pub(crate) rescale_corrections: bool,
-    /// Length of the last sub-step [s] (0 before the first).
-    last_h: f64,
 }
 
 impl Chain {
@@ -183,8 +177,6 @@ impl Chain {
             last_plate_impulse: 0.0,
             last_events: Vec::new(),
             last_error: 0.0,
-            rescale_corrections: false,
-            last_h: 0.0,
         };
         let b = &mut chain.bufs[0];
         let zeros = vec![0.0; n + 1];
@@ -629,29 +621,10 @@ impl Chain {
         let mut plate_impulse = j1 * area_start;
 
         // The bottom mass: first kick, with the penalty if explicit and the vapour's impulse.
-        let (y0, v0, mut f0) = {
+        let (y0, v0, f0) = {
             let b = self.buf();
             (b.y[0], b.w[0], b.tp[1])
         };
-        if self.rescale_corrections
-            && self.stepper == Stepper::Implicit
-            && self.last_h > 0.0
-            && h != self.last_h
-        {
-            // Corrected tensions are raw + (h_last^2/12) X; the pending half-kick keeps them,
-            // this step's first half-kick wants (h^2/12) X: the merged kick takes the mean.
-            let r = (h / self.last_h).powi(2);
-            let pending = self.s.pending;
-            let w = (pending + half * r) / (pending + half);
-            let raw = &self.raw;
-            f0 = raw[1] + r * (f0 - raw[1]);
-            let tp = &mut self.bufs[self.cur].tp;
-            let last = tp.len() - 1;
-            for (t, &c) in tp[1..last].iter_mut().zip(&raw[1..last]) {
-                *t = c + w * (*t - c);
-            }
-        }
-        self.last_h = h;
         let pen = self.explicit_penalty(y0, v0);
         plate_impulse += pen * half;
         let vapour_start = if self.hot {

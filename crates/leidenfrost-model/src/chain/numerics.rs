@@ -188,14 +188,6 @@ pub struct Numerics {
     /// [1e-6, 0.1] (not used with --dt).
     #[cfg_attr(feature = "clap", arg(long, default_value_t = DEFAULT_ACCURACY))]
     pub accuracy: f64,
-    /// Opt-in, fixed policy with an automatic step and the `plane_cut` law only: share of the
-    /// stability limit [-] the step grows to while the bottom is off the plate during contact
-    /// and cannot reach it within two such steps at its present speed (the penalty force is off
-    /// there; the vapour's push is smooth). `None`, the default: such steps keep the fixed step.
-    /// Not on the command line nor in scenes, and not in the JSON.
-    #[cfg_attr(feature = "clap", arg(skip))]
-    #[serde(skip)]
-    pub gap_step_share: Option<f64>,
 }
 
 impl Default for Numerics {
@@ -205,7 +197,6 @@ impl Default for Numerics {
             policy: StepPolicy::default(),
             dt: None,
             accuracy: DEFAULT_ACCURACY,
-            gap_step_share: None,
         }
     }
 }

@@ -171,7 +171,6 @@ impl TradeoffSetting {
                 policy,
                 dt: None,
                 accuracy,
-                ..Numerics::default()
             },
         }
     }

@@ -268,7 +268,6 @@ impl Model {
             policy: self.policy,
             dt: self.dt,
             accuracy: self.accuracy,
-            ..Numerics::default()
         }
     }
 }
