@@ -2,14 +2,15 @@
 //! memory it prints is this configuration's).
 //!
 //! `cargo run --release --example world_scaling -- N [--fidelity map|chain] [--duration S]
-//! [--rrd]`
+//! [--rrd] [--threads T]`
 //!
 //! The crowd is `crowd.toml`'s density (500 spheres on a square of half-side 0.6 m) at N spheres:
 //! half-side 0.6 sqrt(N / 500) m, a 10 cm rim (above the bounces: the count stays), bottoms 1-4 cm
 //! up. It prints one Markdown row: wall time (and process CPU time) per simulated second of the
 //! bare rapier world (the same spheres, plate, rim and step, rapier resolving every contact), of
 //! the world at the fidelity asked for (with the rerun recording if `--rrd`, written to the
-//! system's temporary folder), their ratio, and the process's peak resident memory.
+//! system's temporary folder), their ratio, and the process's peak resident memory. Both worlds
+//! step on `--threads` workers (default 1; 0: all cores).
 
 use leidenfrost::output::recording::Recorder;
 use leidenfrost::world::baseline::BareWorld;
@@ -55,6 +56,7 @@ fn main() -> leidenfrost::Result<()> {
         flag("--fidelity").map_or(Fidelity::Map, |f| f.parse().expect("fidelity"));
     let duration: f64 = flag("--duration").map_or(2.0, |d| d.parse().expect("seconds"));
     let record = args.iter().any(|a| a == "--rrd");
+    let threads: usize = flag("--threads").map_or(1, |t| t.parse().expect("threads"));
     let half = 0.6 * (n as f64 / 500.0).sqrt();
     let text = format!(
         "duration = {duration}\nseed = 1\n[plate]\nradius = {half}\nrim_height = 0.1\n\
@@ -66,12 +68,14 @@ fn main() -> leidenfrost::Result<()> {
     scene.fidelity = fidelity;
 
     let mut bare = BareWorld::new(&scene)?;
+    bare.set_threads(threads)?;
     let cpu0 = process_cpu_seconds();
     let bare_wall = bare.run_for(duration);
     let bare_cpu = process_cpu_seconds() - cpu0;
 
     let opts = RunOptions {
         cache_dir: Some(std::env::temp_dir().join("leidenfrost-example-cache")),
+        threads,
         ..Default::default()
     };
     // The map is built (or read) before the timing starts.

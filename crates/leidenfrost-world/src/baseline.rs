@@ -93,6 +93,14 @@ impl BareWorld {
         })
     }
 
+    /// Runs rapier's step on `threads` workers (0: all cores; default: the calling thread's
+    /// pool), as the world does.
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        let pool = crate::sim::thread_pool(threads)?;
+        self.rapier.world.set_thread_pool(Some(pool));
+        Ok(())
+    }
+
     /// One rapier step.
     pub fn step(&mut self) {
         self.rapier.world.step();

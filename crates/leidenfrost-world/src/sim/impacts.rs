@@ -3,7 +3,10 @@
 //! the normal motion until they release the sphere with its kick.
 
 use super::contact::{Contact, ContactState, Normal};
-use super::{Body, Cause, DeathRow, ImpactRow, Level, Observer, TRACE_INTERVAL, WAKE_SPEED, World};
+use super::{
+    Body, Cause, DeathRow, ImpactRow, Level, Observer, PARALLEL_CHUNK, PARALLEL_SPHERES,
+    TRACE_INTERVAL, WAKE_SPEED, World,
+};
 use leidenfrost_model::bounce::DEFAULT_REST_HEIGHT;
 use leidenfrost_model::chain::{ImpactConfig, ImpactRun};
 use leidenfrost_model::error::{Error, Result};
@@ -13,29 +16,308 @@ use rapier3d::prelude::*;
 use rayon::prelude::*;
 use std::time::Instant;
 
+/// What stage 3 found for one sphere, for the world to apply in sphere order.
+enum Started {
+    /// It fell over the plate's edge.
+    Lost,
+    /// A contact began; whether the map extrapolated its response, whether it is a live chain.
+    Contact { extrapolated: bool, live: bool },
+    /// A live chain refused the impact.
+    Failed(Error),
+}
+
+/// What stage 3 reads besides one sphere's own state.
+struct StartInputs<'a> {
+    plate: &'a crate::plate::Plate,
+    rim_restitution: f64,
+    restitution: f64,
+    numerics: leidenfrost_model::chain::Numerics,
+    map: Option<&'a crate::response::MapSet>,
+    /// World time at the end of the step [s], the step [s], gravity [m/s^2].
+    t: f64,
+    dt: f64,
+    g: f64,
+}
+
+impl StartInputs<'_> {
+    /// Stage 3 for one sphere (`b`, centre `c` [m] and velocity `v` [m/s] after rapier's step,
+    /// radius `r` [m]; centre `c0` [m] and (gap [m], normal speed [m/s]) `prev` at the step's
+    /// start): rim wall, fall over the edge, or a new contact solved at its crossing.
+    fn sphere(
+        &self,
+        b: &mut Body,
+        c: &mut [f64; 3],
+        v: &mut [f64; 3],
+        r: f64,
+        c0: [f64; 3],
+        prev: (f64, f64),
+    ) -> Option<Started> {
+        if !b.active() {
+            return None;
+        }
+        // Only a sphere that was inside the wall can hit it; one that flew over stays out.
+        if self.plate.inside_wall(c0, r) {
+            self.plate.rim_bounce(c, v, r, self.rim_restitution);
+        }
+        if !self.plate.covers(*c) {
+            b.resting = false;
+            b.contact = None;
+            if c[2] < -1.0 {
+                b.lost = true;
+                return Some(Started::Lost);
+            }
+            return None;
+        }
+        if b.contact.is_some() || b.resting {
+            return None;
+        }
+        let (gap, nrm) = self.plate.gap_and_normal(*c, r);
+        if gap >= 0.0 {
+            return None;
+        }
+        let (g0, vn0) = prev;
+        let an = dot([0.0, 0.0, -self.g], nrm);
+        let tau = crossing_time(g0, vn0, an, self.dt);
+        let v_cross = vn0 + an * tau;
+        if v_cross >= 0.0 {
+            // Pushed into the plate while moving away (a collision): put it back.
+            *c = self.plate.place(*c, r, 0.0);
+            b.dirty = true;
+            return None;
+        }
+        let speed = -v_cross;
+        let mut extrapolated = false;
+        let normal = match b.level {
+            Level::Chain => {
+                let mut cfg =
+                    ImpactConfig::from_speed(b.params, self.numerics, speed, self.plate.hot);
+                cfg.trace_interval = b.traced.then_some(TRACE_INTERVAL);
+                match ImpactRun::start(&cfg) {
+                    Ok(run) => Normal::Chain(Box::new(run)),
+                    Err(e) => return Some(Started::Failed(e.with_step_field("model.dt"))),
+                }
+            }
+            Level::Map => {
+                let Some(m) = self.map else {
+                    return Some(Started::Failed(Error::Internal(
+                        "map level without a map".into(),
+                    )));
+                };
+                extrapolated = !m.covers(speed);
+                let (release_speed, contact_time) = m.response(b.mass, speed);
+                Normal::Timed {
+                    contact_time,
+                    release_speed,
+                }
+            }
+            Level::Restitution => Normal::Timed {
+                contact_time: b.params.sphere.hertz_contact_time(speed),
+                release_speed: self.restitution * speed,
+            },
+        };
+        let live = matches!(normal, Normal::Chain(_));
+        b.contact = Some(Contact {
+            start: self.t - self.dt + tau,
+            v_in: speed,
+            normal,
+        });
+        b.dirty = true;
+        Some(Started::Contact { extrapolated, live })
+    }
+}
+
+/// A contact that ended in this step, for the world to report and age in sphere order.
+struct Released {
+    /// The impact's row.
+    row: ImpactRow,
+    /// Its chain samples, if traced.
+    trace: Vec<super::ChainSample>,
+    /// Whether a live chain computed it.
+    live: bool,
+    /// Centre at the step's end, at the plate [m], and the plate's normal there.
+    centre: [f64; 3],
+    normal: [f64; 3],
+    /// The flight after release to the step's end: gap [m] and normal speed [m/s] reached,
+    /// tangential velocity with the kick [m/s].
+    gap: f64,
+    vn_out: f64,
+    vt_out: [f64; 3],
+}
+
+/// What stage 5 reads besides one sphere's own state.
+struct ApplyInputs<'a> {
+    plate: &'a crate::plate::Plate,
+    friction: f64,
+    kicks: crate::scene::Kicks,
+    planar: bool,
+    /// World time at the end of the step [s], the step [s], gravity [m/s^2].
+    t: f64,
+    dt: f64,
+    g: f64,
+}
+
+impl ApplyInputs<'_> {
+    /// Stage 5 for sphere `i` (`b`, centre `c` [m], velocity `v` [m/s], radius `r` [m]): the
+    /// contact's normal motion, or the resting slide; a contact that ended is released with its
+    /// kick and returned for the world to report.
+    fn sphere(
+        &self,
+        i: usize,
+        b: &mut Body,
+        c: &mut [f64; 3],
+        v: &mut [f64; 3],
+        r: f64,
+    ) -> Option<Result<Released>> {
+        if !b.active() {
+            return None;
+        }
+        let (_, nrm) = self.plate.gap_and_normal(*c, r);
+        let vn = dot(*v, nrm);
+        let vt = [v[0] - vn * nrm[0], v[1] - vn * nrm[1], v[2] - vn * nrm[2]];
+        if b.resting {
+            if vn > WAKE_SPEED {
+                // Knocked off the plate by a collision: free again.
+                b.resting = false;
+                return None;
+            }
+            b.dirty = true;
+            // Pinned to the plate along the normal; slides against Coulomb friction.
+            let speed = dot(vt, vt).sqrt();
+            let slowed = (speed - self.friction * self.g * self.dt).max(0.0);
+            let vt_rest = if speed > 0.0 {
+                scale(vt, slowed / speed)
+            } else {
+                vt
+            };
+            *c = self.plate.place(*c, r, 0.0);
+            *v = vt_rest;
+            return None;
+        }
+        let state = b.contact.as_ref()?.state(self.t);
+        b.dirty = true;
+        if !state.done {
+            *c = self.plate.place(*c, r, state.offset);
+            *v = add(vt, scale(nrm, state.normal_speed));
+            return None;
+        }
+        Some(self.release(i, b, *c, &state, vt, nrm))
+    }
+
+    /// The release of sphere `i` (at `c` [m]) whose contact ended in this step (`state`): it
+    /// flies the rest of the step ballistically along the normal `nrm`, its tangential velocity
+    /// `vt` [m/s] kept in part and kicked (hot plate).
+    fn release(
+        &self,
+        i: usize,
+        b: &mut Body,
+        c: [f64; 3],
+        state: &ContactState,
+        vt: [f64; 3],
+        nrm: [f64; 3],
+    ) -> Result<Released> {
+        let an = dot([0.0, 0.0, -self.g], nrm);
+        let kicks = self.kicks;
+        let contact = b.contact.take().expect("checked by the caller");
+        let tau = (self.t - state.end).max(0.0);
+        let gap = state.offset + state.normal_speed * tau + 0.5 * an * tau * tau;
+        let vn_out = state.normal_speed + an * tau;
+        let mut vt_out = scale(vt, kicks.retention);
+        if self.plate.hot && kicks.fraction > 0.0 {
+            let sigma = kicks.fraction * state.release_speed;
+            let (e1, e2) = tangent_basis(nrm);
+            let k1: f64 = StandardNormal.sample(&mut b.rng);
+            let k2: f64 = StandardNormal.sample(&mut b.rng);
+            let k2 = if self.planar { 0.0 } else { k2 };
+            vt_out = add(vt_out, add(scale(e1, sigma * k1), scale(e2, sigma * k2)));
+        }
+        let (v_in, start) = (contact.v_in, contact.start);
+        let live = contact.is_live();
+        let done = contact.finish(b.mass)?;
+        Ok(Released {
+            row: ImpactRow {
+                t: start,
+                id: i,
+                v_in,
+                v_out: state.release_speed,
+                energy_change: done.energy_change,
+                contact_time: done.contact_time,
+                mass: b.mass,
+            },
+            trace: done.trace,
+            live,
+            centre: c,
+            normal: nrm,
+            gap,
+            vn_out,
+            vt_out,
+        })
+    }
+}
+
 impl World {
+    /// Whether the per-sphere stages go to the pool: with more than one worker and enough
+    /// spheres that waking it pays (the result is the same either way).
+    pub(super) fn parallel_stages(&self) -> bool {
+        self.pool.current_num_threads() > 1 && self.bodies.len() >= PARALLEL_SPHERES
+    }
+
     /// Stage 3: rim walls, spheres lost over the edge, and new contacts: a sphere that crossed
     /// into the plate while approaching starts one at the crossing, solved inside the step.
+    /// Each sphere on its own (in parallel for crowds), then what concerns the whole world
+    /// (rapier, the observer, the counts) in sphere order.
     pub(super) fn start_contacts(&mut self, observer: &mut dyn Observer) -> Result<()> {
-        let dt = self.dt;
-        let a_grav = [0.0, 0.0, -self.g];
-        for i in 0..self.bodies.len() {
-            let r = self.radii[i];
-            let b = &mut self.bodies[i];
-            if !b.active() {
-                continue;
-            }
-            let (c, v) = (&mut self.centres[i], &mut self.vels[i]);
-            // Only a sphere that was inside the wall can hit it; one that flew over stays out.
-            if self.plate.inside_wall(self.prev_centres[i], r) {
-                self.plate
-                    .rim_bounce(c, v, r, self.scene.contact.restitution);
-            }
-            if !self.plate.covers(*c) {
-                b.resting = false;
-                b.contact = None;
-                if c[2] < -1.0 {
-                    b.lost = true;
+        let started = Instant::now();
+        let parallel = self.parallel_stages();
+        let World {
+            bodies,
+            centres,
+            vels,
+            radii,
+            prev_centres,
+            prev,
+            pool,
+            ..
+        } = self;
+        let inputs = StartInputs {
+            plate: &self.plate,
+            rim_restitution: self.scene.contact.restitution,
+            restitution: self.scene.model.restitution,
+            numerics: self.numerics,
+            map: self.map.as_ref(),
+            t: self.t,
+            dt: self.dt,
+            g: self.g,
+        };
+        let one = |(i, ((b, c), v)): (usize, ((&mut Body, &mut [f64; 3]), &mut [f64; 3]))| {
+            inputs
+                .sphere(b, c, v, radii[i], prev_centres[i], prev[i])
+                .map(|e| (i, e))
+        };
+        let events: Vec<(usize, Started)> = if parallel {
+            pool.install(|| {
+                bodies
+                    .par_iter_mut()
+                    .zip(centres.par_iter_mut())
+                    .zip(vels.par_iter_mut())
+                    .enumerate()
+                    .with_min_len(PARALLEL_CHUNK)
+                    .filter_map(one)
+                    .collect()
+            })
+        } else {
+            bodies
+                .iter_mut()
+                .zip(centres.iter_mut())
+                .zip(vels.iter_mut())
+                .enumerate()
+                .filter_map(one)
+                .collect()
+        };
+        let mut any_live = false;
+        for (i, event) in events {
+            match event {
+                Started::Lost => {
+                    let b = &self.bodies[i];
                     self.rapier.world.bodies[b.handle].set_enabled(false);
                     observer.death(&DeathRow {
                         t: self.t,
@@ -45,61 +327,15 @@ impl World {
                         mass: b.mass,
                     })?;
                 }
-                continue;
-            }
-            if b.contact.is_some() || b.resting {
-                continue;
-            }
-            let (gap, nrm) = self.plate.gap_and_normal(*c, r);
-            if gap >= 0.0 {
-                continue;
-            }
-            let (g0, vn0) = self.prev[i];
-            let an = dot(a_grav, nrm);
-            let tau = crossing_time(g0, vn0, an, dt);
-            let v_cross = vn0 + an * tau;
-            if v_cross >= 0.0 {
-                // Pushed into the plate while moving away (a collision): put it back.
-                *c = self.plate.place(*c, r, 0.0);
-                b.dirty = true;
-                continue;
-            }
-            let speed = -v_cross;
-            let normal = match b.level {
-                Level::Chain => {
-                    let mut cfg =
-                        ImpactConfig::from_speed(b.params, self.numerics, speed, self.plate.hot);
-                    cfg.trace_interval = b.traced.then_some(TRACE_INTERVAL);
-                    let started = Instant::now();
-                    let run = ImpactRun::start(&cfg).map_err(|e| e.with_step_field("model.dt"))?;
-                    self.chain_wall += started.elapsed().as_secs_f64();
-                    Normal::Chain(Box::new(run))
+                Started::Contact { extrapolated, live } => {
+                    self.map_extrapolated += usize::from(extrapolated);
+                    any_live |= live;
                 }
-                Level::Map => {
-                    let m = self
-                        .map
-                        .as_ref()
-                        .ok_or_else(|| Error::Internal("map level without a map".into()))?;
-                    if !m.covers(speed) {
-                        self.map_extrapolated += 1;
-                    }
-                    let (release_speed, contact_time) = m.response(b.mass, speed);
-                    Normal::Timed {
-                        contact_time,
-                        release_speed,
-                    }
-                }
-                Level::Restitution => Normal::Timed {
-                    contact_time: b.params.sphere.hertz_contact_time(speed),
-                    release_speed: self.scene.model.restitution * speed,
-                },
-            };
-            b.contact = Some(Contact {
-                start: self.t - dt + tau,
-                v_in: speed,
-                normal,
-            });
-            b.dirty = true;
+                Started::Failed(e) => return Err(e),
+            }
+        }
+        if any_live {
+            self.chain_wall += started.elapsed().as_secs_f64();
         }
         Ok(())
     }
@@ -143,124 +379,90 @@ impl World {
     }
 
     /// Stage 5: contacts own the normal motion; finished ones release the sphere with its
-    /// kick; resting spheres stay pinned and slide against friction.
+    /// kick; resting spheres stay pinned and slide against friction. Each sphere on its own (in
+    /// parallel for crowds), then the releases' reports and ageing in sphere order.
     pub(super) fn apply_contacts(&mut self, observer: &mut dyn Observer) -> Result<()> {
-        let (dt, g, t) = (self.dt, self.g, self.t);
-        let friction = self.scene.contact.friction;
-        for i in 0..self.bodies.len() {
-            let r = self.radii[i];
-            let b = &mut self.bodies[i];
-            if !b.active() {
-                continue;
-            }
-            let c = self.centres[i];
-            let (_, nrm) = self.plate.gap_and_normal(c, r);
-            let v = self.vels[i];
-            let vn = dot(v, nrm);
-            let vt = [v[0] - vn * nrm[0], v[1] - vn * nrm[1], v[2] - vn * nrm[2]];
-            if b.resting {
-                if vn > WAKE_SPEED {
-                    // Knocked off the plate by a collision: free again.
-                    b.resting = false;
-                    continue;
-                }
-                b.dirty = true;
-                // Pinned to the plate along the normal; slides against Coulomb friction.
-                let speed = dot(vt, vt).sqrt();
-                let slowed = (speed - friction * g * dt).max(0.0);
-                let vt_rest = if speed > 0.0 {
-                    scale(vt, slowed / speed)
-                } else {
-                    vt
-                };
-                self.centres[i] = self.plate.place(c, r, 0.0);
-                self.vels[i] = vt_rest;
-                continue;
-            }
-            let Some(contact) = b.contact.as_ref() else {
-                continue;
-            };
-            let state = contact.state(t);
-            b.dirty = true;
-            if !state.done {
-                self.centres[i] = self.plate.place(c, r, state.offset);
-                self.vels[i] = add(vt, scale(nrm, state.normal_speed));
-                continue;
-            }
-            // Release: fly the rest of the step ballistically along the normal.
-            self.release(i, &state, vt, nrm, observer)?;
-        }
-        Ok(())
-    }
-    /// Stage 5 for a contact that ended in this step (`state`): the sphere `i` leaves with its
-    /// kick (normal `nrm`, tangential velocity `vt` [m/s]), its impact is reported, and it ages
-    /// (mass boiled off, fracture) or comes to rest.
-    fn release(
-        &mut self,
-        i: usize,
-        state: &ContactState,
-        vt: [f64; 3],
-        nrm: [f64; 3],
-        observer: &mut dyn Observer,
-    ) -> Result<()> {
-        let (g, t) = (self.g, self.t);
-        let an = dot([0.0, 0.0, -g], nrm);
-        let kicks = self.scene.kicks;
-        let planar = self.scene.dimensions == 2;
-        let c = self.centres[i];
-        let r = self.radii[i];
-        let b = &mut self.bodies[i];
-        // Release: fly the rest of the step ballistically along the normal.
-        let contact = b.contact.take().expect("checked above");
-        let tau = (t - state.end).max(0.0);
-        let gap = state.offset + state.normal_speed * tau + 0.5 * an * tau * tau;
-        let vn_out = state.normal_speed + an * tau;
-        let mut vt_out = scale(vt, kicks.retention);
-        if self.plate.hot && kicks.fraction > 0.0 {
-            let sigma = kicks.fraction * state.release_speed;
-            let (e1, e2) = tangent_basis(nrm);
-            let k1: f64 = StandardNormal.sample(&mut b.rng);
-            let k2: f64 = StandardNormal.sample(&mut b.rng);
-            let k2 = if planar { 0.0 } else { k2 };
-            vt_out = add(vt_out, add(scale(e1, sigma * k1), scale(e2, sigma * k2)));
-        }
-        let (v_in, start) = (contact.v_in, contact.start);
         let started = Instant::now();
-        let live = contact.is_live();
-        let done = contact.finish(b.mass)?;
-        if live {
+        let parallel = self.parallel_stages();
+        let World {
+            bodies,
+            centres,
+            vels,
+            radii,
+            pool,
+            ..
+        } = self;
+        let inputs = ApplyInputs {
+            plate: &self.plate,
+            friction: self.scene.contact.friction,
+            kicks: self.scene.kicks,
+            planar: self.scene.dimensions == 2,
+            t: self.t,
+            dt: self.dt,
+            g: self.g,
+        };
+        let one = |(i, ((b, c), v)): (usize, ((&mut Body, &mut [f64; 3]), &mut [f64; 3]))| {
+            inputs.sphere(i, b, c, v, radii[i]).map(|e| (i, e))
+        };
+        let releases: Vec<(usize, Result<Released>)> = if parallel {
+            pool.install(|| {
+                bodies
+                    .par_iter_mut()
+                    .zip(centres.par_iter_mut())
+                    .zip(vels.par_iter_mut())
+                    .enumerate()
+                    .with_min_len(PARALLEL_CHUNK)
+                    .filter_map(one)
+                    .collect()
+            })
+        } else {
+            bodies
+                .iter_mut()
+                .zip(centres.iter_mut())
+                .zip(vels.iter_mut())
+                .enumerate()
+                .filter_map(one)
+                .collect()
+        };
+        let any_live = releases
+            .iter()
+            .any(|(_, r)| r.as_ref().is_ok_and(|r| r.live));
+        let result = releases
+            .into_iter()
+            .try_for_each(|(i, r)| self.release(i, r?, observer));
+        if any_live {
             self.chain_wall += started.elapsed().as_secs_f64();
         }
-        let row = ImpactRow {
-            t: start,
-            id: i,
-            v_in,
-            v_out: state.release_speed,
-            energy_change: done.energy_change,
-            contact_time: done.contact_time,
-            mass: b.mass,
-        };
-        observer.impact(&row)?;
-        if b.traced && !done.trace.is_empty() {
-            observer.chain_trace(i, &done.trace)?;
+        result
+    }
+
+    /// Stage 5 for a contact that ended in this step: the impact of sphere `i` is reported, and
+    /// the sphere ages (mass boiled off, fracture) or comes to rest, or flies off with its kick.
+    fn release(&mut self, i: usize, rel: Released, observer: &mut dyn Observer) -> Result<()> {
+        let g = self.g;
+        observer.impact(&rel.row)?;
+        let b = &mut self.bodies[i];
+        if b.traced && !rel.trace.is_empty() {
+            observer.chain_trace(i, &rel.trace)?;
         }
         self.impacts += 1;
         b.impacts += 1;
-        self.bounce_height_sum += row.v_out * row.v_out / (2.0 * g);
-        let Some(r) = self.age(i, c, r, observer)? else {
+        self.bounce_height_sum += rel.row.v_out * rel.row.v_out / (2.0 * g);
+        let c = rel.centre;
+        let Some(r) = self.age(i, c, self.radii[i], observer)? else {
             return Ok(());
         };
         let b = &mut self.bodies[i];
         // At rest once the rebound is below 0.1 mm, unless the hot plate is pumping it up.
-        let release = state.release_speed;
+        let (release, v_in) = (rel.row.v_out, rel.row.v_in);
         let gaining = self.plate.hot && release >= v_in;
         if release * release / (2.0 * g) < DEFAULT_REST_HEIGHT && !gaining {
             b.resting = true;
             self.centres[i] = self.plate.place(c, r, 0.0);
-            self.vels[i] = vt_out;
+            self.vels[i] = rel.vt_out;
         } else {
-            self.centres[i] = self.plate.place(c, r, gap.max(0.0));
-            self.vels[i] = add(vt_out, scale(nrm, vn_out));
+            self.centres[i] = self.plate.place(c, r, rel.gap.max(0.0));
+            self.vels[i] = add(rel.vt_out, scale(rel.normal, rel.vn_out));
         }
         Ok(())
     }

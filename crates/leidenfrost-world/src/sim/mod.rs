@@ -37,6 +37,7 @@ use leidenfrost_model::progress;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -49,12 +50,28 @@ const WAKE_SPEED: f64 = 1e-3;
 /// Sampling interval of chain traces of recorded spheres [s].
 const TRACE_INTERVAL: f64 = 2e-5;
 
+/// Fewest spheres for which the per-sphere stages go to the pool (below, waking it costs more
+/// than the work).
+const PARALLEL_SPHERES: usize = 64;
+
+/// Fewest spheres a worker takes at once.
+const PARALLEL_CHUNK: usize = 32;
+
 /// Most worker threads a run may ask for.
 pub(crate) const MAX_THREADS: u64 = 1024;
 
 /// Refuses more worker threads than [`MAX_THREADS`] (0: all cores), named `threads`.
 pub fn check_threads(threads: usize) -> Result<()> {
     check_count("threads", threads as u64, 0, MAX_THREADS)
+}
+
+/// A pool of `threads` workers (0: all cores).
+pub(crate) fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map(Arc::new)
+        .map_err(|e| Error::Internal(format!("the thread pool could not start: {e}")))
 }
 
 /// Normal-response model of one sphere's impacts.
@@ -267,7 +284,8 @@ pub struct World {
     dt: f64,
     /// Gravity [m/s^2], the scene's, shared by the flights and the chains.
     g: f64,
-    pool: rayon::ThreadPool,
+    /// The worker threads, shared with rapier's step (rebuildable: not part of the state).
+    pool: Arc<rayon::ThreadPool>,
     rapier: Rapier,
     bodies: Vec<Body>,
     levels: Vec<Level>,
@@ -400,10 +418,7 @@ impl World {
         params.validate_for_impact()?;
         let numerics = scene.model.numerics();
         let dt = scene.world_step;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(opts.threads)
-            .build()
-            .map_err(|e| Error::Internal(format!("the thread pool could not start: {e}")))?;
+        let pool = thread_pool(opts.threads)?;
         let specs = scene.try_initial_spheres()?;
         let n = specs.len();
         let traced = &scene.output.trace_spheres;
@@ -425,6 +440,7 @@ impl World {
         };
 
         let mut rapier = Rapier::new(dt, sphere.diameter, g);
+        rapier.world.set_thread_pool(Some(Arc::clone(&pool)));
         let r = sphere.radius();
         let bodies = place_spheres(&mut rapier, scene, &specs, params, &levels);
         let total_steps = (duration / dt).round().max(1.0) as u64;
@@ -586,10 +602,25 @@ impl World {
         self.read_state();
     }
 
+    /// Every sphere's (gap [m], normal velocity [m/s]) at the end of the step, for the next
+    /// step's crossings.
     fn remember_gaps(&mut self) {
-        for i in 0..self.bodies.len() {
-            let (gap, nrm) = self.plate.gap_and_normal(self.centres[i], self.radii[i]);
-            self.prev[i] = (gap, dot(self.vels[i], nrm));
+        let plate = &self.plate;
+        let (centres, vels, radii) = (&self.centres, &self.vels, &self.radii);
+        let one = |(i, p): (usize, &mut (f64, f64))| {
+            let (gap, nrm) = plate.gap_and_normal(centres[i], radii[i]);
+            *p = (gap, dot(vels[i], nrm));
+        };
+        if self.parallel_stages() {
+            let prev = &mut self.prev;
+            self.pool.install(|| {
+                prev.par_iter_mut()
+                    .enumerate()
+                    .with_min_len(PARALLEL_CHUNK)
+                    .for_each(one);
+            });
+        } else {
+            self.prev.iter_mut().enumerate().for_each(one);
         }
     }
 

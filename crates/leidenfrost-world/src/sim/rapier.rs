@@ -2,10 +2,11 @@
 //! the spheres' bodies, shared with the bare baseline world, and the stages that move the
 //! world's f64 state into and out of rapier.
 
-use super::World;
+use super::{Body, PARALLEL_CHUNK, World};
 use crate::scene::Scene;
 use leidenfrost_model::material::Sphere;
 use rapier3d::prelude::*;
+use rayon::prelude::*;
 
 /// Rapier's side of the world.
 pub(crate) struct Rapier {
@@ -62,16 +63,35 @@ impl World {
     /// Centres and velocities from rapier, its velocities less its lag (see the module docs).
     pub(super) fn read_state(&mut self) {
         let lag = self.rapier.lag;
-        for (i, b) in self.bodies.iter().enumerate() {
-            let body = &self.rapier.world.bodies[b.handle];
+        let rapier_bodies = &self.rapier.world.bodies;
+        // Bodies by `&mut` only because a live chain is not `Sync`; each is only read.
+        let one = |((b, c), v): ((&mut Body, &mut [f64; 3]), &mut [f64; 3])| {
+            let body = &rapier_bodies[b.handle];
             let p = body.translation();
-            self.centres[i] = [p.x as f64, p.y as f64, p.z as f64];
-            self.vels[i] = if body.is_dynamic() {
+            *c = [p.x as f64, p.y as f64, p.z as f64];
+            *v = if body.is_dynamic() {
                 let u = body.linvel();
                 [u.x as f64, u.y as f64, u.z as f64 - lag]
             } else {
                 [0.0; 3]
             };
+        };
+        if self.parallel_stages() {
+            let (bodies, centres, vels) = (&mut self.bodies, &mut self.centres, &mut self.vels);
+            self.pool.install(|| {
+                bodies
+                    .par_iter_mut()
+                    .zip(centres.par_iter_mut())
+                    .zip(vels.par_iter_mut())
+                    .with_min_len(PARALLEL_CHUNK)
+                    .for_each(one);
+            });
+        } else {
+            self.bodies
+                .iter_mut()
+                .zip(self.centres.iter_mut())
+                .zip(self.vels.iter_mut())
+                .for_each(one);
         }
     }
 }

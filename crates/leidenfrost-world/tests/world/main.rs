@@ -5,3 +5,4 @@ mod ageing;
 mod coupling;
 mod scene;
 mod scene_props;
+mod threads;
