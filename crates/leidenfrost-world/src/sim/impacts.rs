@@ -16,6 +16,9 @@ use rapier3d::prelude::*;
 use rayon::prelude::*;
 use std::time::Instant;
 
+/// One sphere's index, bookkeeping, centre [m] and velocity [m/s], as the stages take them.
+type SphereMut<'a> = (usize, ((&'a mut Body, &'a mut [f64; 3]), &'a mut [f64; 3]));
+
 /// What stage 3 found for one sphere, for the world to apply in sphere order.
 enum Started {
     /// It fell over the plate's edge.
@@ -288,7 +291,7 @@ impl World {
             dt: self.dt,
             g: self.g,
         };
-        let one = |(i, ((b, c), v)): (usize, ((&mut Body, &mut [f64; 3]), &mut [f64; 3]))| {
+        let one = |(i, ((b, c), v)): SphereMut<'_>| {
             inputs
                 .sphere(b, c, v, radii[i], prev_centres[i], prev[i])
                 .map(|e| (i, e))
@@ -401,9 +404,8 @@ impl World {
             dt: self.dt,
             g: self.g,
         };
-        let one = |(i, ((b, c), v)): (usize, ((&mut Body, &mut [f64; 3]), &mut [f64; 3]))| {
-            inputs.sphere(i, b, c, v, radii[i]).map(|e| (i, e))
-        };
+        let one =
+            |(i, ((b, c), v)): SphereMut<'_>| inputs.sphere(i, b, c, v, radii[i]).map(|e| (i, e));
         let releases: Vec<(usize, Result<Released>)> = if parallel {
             pool.install(|| {
                 bodies
