@@ -73,7 +73,7 @@ pub struct RunArgs {
     /// Draw the number of spheres still bouncing against time (Fig. 1b) to this PNG.
     #[arg(long)]
     survival_plot: Option<PathBuf>,
-    /// Worker threads for the contacts (default: all cores). Results do not depend on it.
+    /// Worker threads for the world's step (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// Ignore the output paths written in the scene file.

@@ -387,7 +387,7 @@ pub struct RenderArgs {
     /// Seed of the noises.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Worker threads for the contacts (default: all cores).
+    /// Worker threads for the world's step (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
     #[command(flatten)]

@@ -129,8 +129,9 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Simulated time over wall time [-].
     pub realtime_factor: f64,
-    /// Wall-clock time spent in live chain impacts [s]: starting them, advancing them (stage 4,
-    /// all threads together counted once) and finishing them.
+    /// Wall-clock time spent in live chain impacts [s]: advancing them (stage 4), and starting
+    /// and finishing them (stages 3 and 5, counted whole in a step that starts or finishes one);
+    /// all threads together counted once.
     pub chain_wall_seconds: f64,
 }
 
@@ -141,7 +142,8 @@ pub struct RunOptions {
     pub fidelity: Option<Fidelity>,
     /// Overrides the scene's duration [s].
     pub duration: Option<f64>,
-    /// Worker threads for the contacts (0: all cores); the results do not depend on it.
+    /// Worker threads for the per-sphere stages and rapier's step (0: all cores); the results
+    /// do not depend on it.
     pub threads: usize,
     /// Set to stop the run early; the outputs are completed. Set during the response map's
     /// build, it stops the build and the run fails with [`Error::Interrupted`] (no step taken).
