@@ -94,10 +94,14 @@ impl BareWorld {
     }
 
     /// Runs rapier's step on `threads` workers (0: all cores; default: the calling thread's
-    /// pool), as the world does.
+    /// pool), as the world does (with `rapier-parallel`; without it rapier runs on the calling
+    /// thread and this only checks the count).
     pub fn set_threads(&mut self, threads: usize) -> Result<()> {
         let pool = crate::sim::thread_pool(threads)?;
+        #[cfg(feature = "rapier-parallel")]
         self.rapier.world.set_thread_pool(Some(pool));
+        #[cfg(not(feature = "rapier-parallel"))]
+        drop(pool);
         Ok(())
     }
 

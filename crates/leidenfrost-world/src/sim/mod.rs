@@ -286,7 +286,8 @@ pub struct World {
     dt: f64,
     /// Gravity [m/s^2], the scene's, shared by the flights and the chains.
     g: f64,
-    /// The worker threads, shared with rapier's step (rebuildable: not part of the state).
+    /// The worker threads, shared with rapier's step with `rapier-parallel` (rebuildable: not
+    /// part of the state).
     pool: Arc<rayon::ThreadPool>,
     rapier: Rapier,
     bodies: Vec<Body>,
@@ -442,6 +443,7 @@ impl World {
         };
 
         let mut rapier = Rapier::new(dt, sphere.diameter, g);
+        #[cfg(feature = "rapier-parallel")]
         rapier.world.set_thread_pool(Some(Arc::clone(&pool)));
         let r = sphere.radius();
         let bodies = place_spheres(&mut rapier, scene, &specs, params, &levels);
