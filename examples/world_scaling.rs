@@ -9,8 +9,9 @@
 //! up. It prints one Markdown row: wall time (and process CPU time) per simulated second of the
 //! bare rapier world (the same spheres, plate, rim and step, rapier resolving every contact), of
 //! the world at the fidelity asked for (with the rerun recording if `--rrd`, written to the
-//! system's temporary folder), their ratio, and the process's peak resident memory. Both worlds
-//! step on `--threads` workers (default 1; 0: all cores).
+//! system's temporary folder), their ratio, and the process's peak resident memory. The world
+//! steps on `--threads` workers (default 1; 0: all cores), and so does the bare world's rapier
+//! with the `rapier-parallel` feature.
 
 use leidenfrost::output::recording::Recorder;
 use leidenfrost::world::baseline::BareWorld;
