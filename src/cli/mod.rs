@@ -3,6 +3,7 @@
 
 mod bounce;
 mod ensemble;
+mod generate;
 mod parts;
 pub mod progress;
 mod run;
@@ -20,9 +21,19 @@ use leidenfrost::material::Sphere;
 
 /// Simulator of the elastic Leidenfrost effect: hydrogel spheres bouncing on a hot plate
 /// (Waitukaitis et al., Nature Physics 13, 1095 (2017)). SI units everywhere. Exit codes: 0
-/// success, 2 bad input, 1 a failure at run time.
+/// success, 1 a failure at run time, 2 bad input; a run stopped by a signal completes its
+/// outputs and exits 128 + the signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP); 141 when stdout
+/// is a closed pipe.
 #[derive(Parser)]
-#[command(name = "leidenfrost", version, about, long_about = None)]
+#[command(
+    name = "leidenfrost",
+    version,
+    about,
+    long_about = None,
+    after_help = "Exit codes: 0 success; 1 a failure at run time; 2 bad input (nothing is run); \
+                  130, 143, 129 a run stopped by SIGINT, SIGTERM, SIGHUP (its outputs complete); \
+                  141 stdout closed."
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -67,6 +78,8 @@ pub enum Command {
     /// Merge an ensemble directory: one row per member (parameters, run summary, track
     /// statistics) and per-parameter-point means and standard errors over seeds.
     Merge(ensemble::MergeArgs),
+    /// Write the command-line reference (Markdown) or man pages, from these definitions.
+    Generate(generate::GenerateArgs),
 }
 
 /// Runs the parsed command; `m` holds the subcommand's matches (to tell given flags from
@@ -90,6 +103,7 @@ pub fn dispatch(command: Command, m: &ArgMatches) -> Result<()> {
         Command::MapError(a) => run::map_error(a),
         Command::Ensemble(a) => ensemble::ensemble(a),
         Command::Merge(a) => ensemble::merge(a),
+        Command::Generate(a) => generate::generate(a, self::command()),
     };
     // A failed write names the output, not only its temporary file; a library key is named
     // as the command's flag.
@@ -124,6 +138,7 @@ impl Command {
             Command::MapError(_) => ("map-error", &[]),
             Command::Ensemble(_) => ("ensemble", &[]),
             Command::Merge(_) => ("merge", &[]),
+            Command::Generate(_) => ("generate", &[]),
         }
     }
 }

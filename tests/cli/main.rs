@@ -2,8 +2,11 @@
 //! contracts of each command, ensembles, tracks against video, and hostile input.
 
 mod commands;
-mod common;
+mod docs;
+// The rerun CLI that checks recordings, shared with the output crate's tests.
+use leidenfrost_testkit as common;
 mod ensemble;
 mod hardening;
+mod reference;
 mod support;
 mod tracks;

@@ -3,8 +3,10 @@
 use super::*;
 use leidenfrost_world::plate::Plate;
 
-/// Pixel size of the top-down tracks figure.
-const TRACKS_SIZE: (u32, u32) = (900, 900);
+/// Pixel size of the top-down tracks figure: the plate's square and, to its right, the key.
+const TRACKS_SIZE: (u32, u32) = (900 + TRACKS_KEY_WIDTH, 900);
+/// Width of the key's strip beside the plate, px: the key never covers a track.
+const TRACKS_KEY_WIDTH: u32 = 130;
 /// Background of the tracks' plotting area, dark as in the paper's Fig. 1a.
 const TRACKS_BACKGROUND: RGBColor = RGBColor(22, 22, 28);
 /// The plate's outline on the dark background.
@@ -52,8 +54,10 @@ pub fn tracks(
         .map(|p| p.0.abs().max(p.1.abs()))
         .fold(0.0, f64::max);
     let half = if reach > 0.0 { 1.05 * reach } else { 1.0 };
+    let keyed = !drawn.is_empty() && drawn.len() <= TRACKS_IN_LEGEND;
     render(path, TRACKS_SIZE, |root| {
         let area = root.titled(title, (FONT, MAIN.caption))?;
+        let (area, key) = area.split_horizontally(area.dim_in_pixel().0 - TRACKS_KEY_WIDTH);
         let mut c = equal_aspect_chart(&area, half, MAIN)?;
         c.plotting_area().fill(&TRACKS_BACKGROUND)?;
         axes(&mut c, "x [cm]", "y [cm]", MAIN)?;
@@ -64,7 +68,7 @@ pub fn tracks(
         for (id, points) in &drawn {
             let [r, g, b] = crate::palette::sphere_color(*id);
             let style = Style::line(RGBColor(r, g, b), true);
-            let series = c.draw_series(
+            c.draw_series(
                 std::iter::once(
                     PathElement::new(points.clone(), style.color.stroke_width(2)).into_dyn(),
                 )
@@ -74,12 +78,22 @@ pub fn tracks(
                         .map(|&p| Circle::new(p, 6, style.marker()).into_dyn()),
                 ),
             )?;
-            if drawn.len() <= TRACKS_IN_LEGEND {
-                series.label(format!("sphere {id}")).legend(style.legend());
-            }
         }
-        if !drawn.is_empty() && drawn.len() <= TRACKS_IN_LEGEND {
-            legend(&mut c, SeriesLabelPosition::UpperRight, MAIN)?;
+        if keyed {
+            // The key in its own strip, top-aligned with the plotting area.
+            let top = c.plotting_area().get_pixel_range().1.start - key.get_base_pixel().1;
+            for (row, (id, _)) in drawn.iter().enumerate() {
+                let [r, g, b] = crate::palette::sphere_color(*id);
+                let y = top + 10 + 22 * row as i32;
+                let colour = RGBColor(r, g, b);
+                key.draw(&PathElement::new([(8, y), (32, y)], colour.stroke_width(2)))?;
+                key.draw(&Circle::new((20, y), 5, colour.filled()))?;
+                key.draw(&Text::new(
+                    format!("sphere {id}"),
+                    (40, y - 8),
+                    (FONT, MAIN.label),
+                ))?;
+            }
         }
         Ok(())
     })

@@ -1,9 +1,8 @@
 //! The output crate's tests: rerun recordings checked by the rerun CLI, and the screech.
 
-// The rerun CLI finder the command line's tests use: one file for both.
+// The rerun CLI finder the command line's tests use too.
 #[cfg(feature = "recording")]
-#[path = "../../../../tests/cli/common.rs"]
-mod common;
+use leidenfrost_testkit as common;
 #[cfg(feature = "recording")]
 mod recording;
 mod screech;

@@ -1,6 +1,6 @@
 //! Rerun recordings: written through the public API, then checked by the rerun CLI
 //! (`rerun rrd verify`): `LEIDENFROST_RERUN`, `rerun` on PATH, or installed by
-//! `.ci/install-rerun-cli` (see tests/cli/common.rs).
+//! `.ci/install-rerun-cli` (the workspace's testkit crate).
 
 use crate::common::verify;
 use leidenfrost_output::recording::Recorder;

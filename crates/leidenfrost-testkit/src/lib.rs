@@ -1,6 +1,4 @@
-//! Shared by the test files that check recordings with the rerun CLI.
-// A build without the recording has no recordings to check.
-#![cfg_attr(not(feature = "recording"), allow(dead_code))]
+//! Test support shared by the workspace's tests: the rerun CLI that checks recordings.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -9,6 +7,7 @@ use std::sync::OnceLock;
 /// The rerun CLI: `LEIDENFROST_RERUN` if set, else `rerun` on PATH, else the one that
 /// `.ci/install-rerun-cli` installs (once) into `~/.cache/leidenfrost-rerun` from the
 /// rerun-sdk wheel. Panics with the reason if none can be had.
+#[must_use]
 pub fn rerun_cli() -> PathBuf {
     static CLI: OnceLock<PathBuf> = OnceLock::new();
     CLI.get_or_init(|| {
@@ -28,7 +27,7 @@ pub fn rerun_cli() -> PathBuf {
         {
             return PathBuf::from("rerun");
         }
-        // The workspace's script, found from whichever crate's tests include this file.
+        // The workspace's script, found upward from this crate.
         let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .ancestors()
             .map(|d| d.join(".ci/install-rerun-cli"))
