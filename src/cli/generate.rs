@@ -46,10 +46,7 @@ pub fn generate(a: GenerateArgs, cmd: clap::Command) -> Result<()> {
         Generated::Markdown => {
             let text = markdown(&cmd);
             match &a.out {
-                None => {
-                    print!("{text}");
-                    Ok(())
-                }
+                None => super::say::out_line(format_args!("{}", text.trim_end_matches('\n'))),
                 Some(path) => {
                     let mut out = Outputs::new();
                     out.check("--out", path)?;
