@@ -40,7 +40,7 @@ const VERSION: &str = env!("CARGO_PKG_VERSION");
 #[derive(clap::Args)]
 pub struct EnsembleArgs {
     /// Plan file (TOML): `scene`, `[set]`, `[grid]` or `[[members]]`, `replicates`, `seed`;
-    /// see scenes/README.md.
+    /// see docs/reference/scenes.md.
     plan: PathBuf,
     /// Ensemble directory (created if missing); members go to DIR/members/NNNNN.
     #[arg(long)]

@@ -18,7 +18,7 @@ use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct RunArgs {
-    /// Scene file (TOML; see scenes/README.md for the schema).
+    /// Scene file (TOML; see docs/reference/scenes.md for the schema).
     scene: PathBuf,
     /// Simulated time [s] (overrides the scene's `duration`).
     #[arg(long)]

@@ -1,6 +1,6 @@
 //! Ensemble plans: a base scene and the scene keys to vary, expanded into members.
 //!
-//! A plan file (TOML, documented in `scenes/README.md`) names a base `scene`, values `[set]`
+//! A plan file (TOML, documented in `docs/reference/scenes.md`) names a base `scene`, values `[set]`
 //! for every member, and either a `[grid]` of axes (every combination) or a list of
 //! `[[members]]` (each a table of overrides), and `replicates`, the members per parameter point.
 //! Keys are scene keys, dotted (`"kicks.fraction"`) or as nested tables.

@@ -3,7 +3,7 @@
 //!
 //! Every table and every key is optional except where a sphere has to be placed: at least one
 //! `[[spheres]]` entry (each with its `position`) or a `[spawn]` table (with `count`, `region` and
-//! `drop_height`). The schema, units, defaults and ranges are documented in `scenes/README.md`.
+//! `drop_height`). The schema, units, defaults and ranges are documented in `docs/reference/scenes.md`.
 //!
 //! [`load_scene`] and [`parse_scene`] read, parse and validate a scene. Every refusal is an
 //! [`Error::InvalidParameter`](leidenfrost_model::error::Error::InvalidParameter) whose field names the source, the line and the key path, e.g.
@@ -47,7 +47,7 @@ pub fn check_duration(duration: f64) -> Result<()> {
 }
 
 /// What the README calls the schema, for messages on malformed files.
-const SCHEMA: &str = "a scene as documented in scenes/README.md";
+const SCHEMA: &str = "a scene as documented in docs/reference/scenes.md";
 
 /// Reads, parses and validates the scene file at `path`; messages name the file and line.
 pub fn load_scene(path: &Path) -> Result<Scene> {

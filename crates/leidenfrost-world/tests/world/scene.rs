@@ -633,7 +633,7 @@ fn every_duration_the_scene_check_accepts_runs() {
     assert_eq!(
         (lo, hi),
         (1e-6, 1e5),
-        "the range scenes/README.md documents"
+        "the range docs/reference/scenes.md documents"
     );
     for d in [lo, 1e-3] {
         let text = format!("duration = {d:e}\nfidelity = \"restitution\"\n{sphere}");

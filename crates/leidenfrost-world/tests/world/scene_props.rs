@@ -31,7 +31,7 @@ enum Kind {
     Bool,
 }
 
-/// (table, key, kind): the schema of scenes/README.md, outputs' paths left out (tests write no
+/// (table, key, kind): the schema of docs/reference/scenes.md, outputs' paths left out (tests write no
 /// files here).
 const KEYS: &[(&str, &str, Kind)] = &[
     (
