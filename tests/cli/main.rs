@@ -6,7 +6,9 @@ mod docs;
 // The rerun CLI that checks recordings, shared with the output crate's tests.
 use leidenfrost_testkit as common;
 mod ensemble;
+mod guide;
 mod hardening;
+mod numbers;
 mod reference;
 mod support;
 mod tracks;
