@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs the slow shell blocks of the README, the getting-started page and the tutorials (fenced
 # as ```sh slow): the quick ones (```sh) run in the test suite (tests/cli/guide.rs). The blocks
-# run in order, each page's in one scratch copy of the repository's committed tree (HEAD), with
+# run in order in one scratch copy of the repository's committed tree (HEAD), with
 # `cargo install --path .` installing into that scratch directory, so nothing outside it changes
 # but the cargo target directory. A block needing what this machine lacks (sbatch, GNU parallel,
 # trackpy) is reported as skipped, not run. Exit 0 when every block that ran exited 0.
@@ -43,10 +43,10 @@ missing() {
 }
 
 ran=0 failed=0 skipped=0
+work="$scratch/repo"
+mkdir -p "$work"
+git -C "$repo" archive HEAD | tar -x -C "$work"
 for page in README.md docs/getting-started.md docs/tutorials/*.md; do
-    work="$scratch/$(echo "$page" | tr / -)"
-    mkdir -p "$work"
-    git -C "$repo" archive HEAD | tar -x -C "$work"
     while IFS= read -r -d '' block; do
         why="$(missing "$block")"
         if [ -n "$why" ]; then

@@ -102,9 +102,8 @@ fn keys_of(v: &Value) -> BTreeSet<String> {
     v.as_object()
         .unwrap()
         .iter()
-        .filter(|(_, x)| {
-            !x.is_object() && !(x.is_array() && x.get(0).is_some_and(Value::is_object))
-        })
+        // Tables and arrays of tables are tables of their own.
+        .filter(|(_, x)| !(x.is_object() || x.get(0).is_some_and(Value::is_object)))
         .map(|(k, _)| k.clone())
         .collect()
 }
