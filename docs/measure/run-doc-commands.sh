@@ -3,7 +3,7 @@
 # as ```sh slow): the quick ones (```sh) run in the test suite (tests/cli/guide.rs). The blocks
 # run in order in one scratch copy of the repository's committed tree (HEAD), with
 # `cargo install --path .` installing into that scratch directory, so nothing outside it changes
-# but the cargo target directory. A block needing what this machine lacks (sbatch, GNU parallel,
+# but the cargo target directory. A block needing what this machine lacks (Slurm, GNU parallel,
 # trackpy) is reported as skipped, not run. Exit 0 when every block that ran exited 0.
 #
 #   bash docs/measure/run-doc-commands.sh [--all]     (--all: the quick blocks too)
@@ -32,7 +32,7 @@ PY
 
 missing() {
     case "$1" in
-        *sbatch*) command -v sbatch >/dev/null || { echo "sbatch"; return; } ;;
+        *sbatch*) sinfo -h >/dev/null 2>&1 || { echo "a reachable Slurm controller"; return; } ;;
     esac
     case "$1" in
         *"parallel -j"*) command -v parallel >/dev/null || { echo "GNU parallel"; return; } ;;
