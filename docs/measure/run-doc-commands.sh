@@ -3,7 +3,8 @@
 # as ```sh slow): the quick ones (```sh) run in the test suite (tests/cli/guide.rs). The blocks
 # run in order in one scratch copy of the repository's committed tree (HEAD), with
 # `cargo install --path .` installing into that scratch directory, so nothing outside it changes
-# but the cargo target directory. A block needing what this machine lacks (Slurm, GNU parallel,
+# but its own cargo target directory (beside the usual one: a build from another path must not
+# share one, or cargo would take one copy's artifacts for the other's). A block needing what this machine lacks (Slurm, GNU parallel,
 # trackpy) is reported as skipped, not run. Exit 0 when every block that ran exited 0.
 #
 #   bash docs/measure/run-doc-commands.sh [--all]     (--all: the quick blocks too)
@@ -11,7 +12,7 @@ set -euo pipefail
 repo="$(cd "$(dirname "$0")/../.." && pwd)"
 want="slow"
 [ "${1:-}" = "--all" ] && want="all"
-export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$repo/target}"
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$repo/target}-doc-commands"
 scratch="$(mktemp -d)"
 trap 'rm -rf "$scratch"' EXIT
 export CARGO_INSTALL_ROOT="$scratch/install"
