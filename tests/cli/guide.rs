@@ -453,3 +453,38 @@ fn quick_shell_blocks_run_and_exit_0() {
     }
     assert!(ran >= 8, "only {ran} quick blocks found");
 }
+
+#[test]
+fn exit_codes_page_lists_the_codes_help_gives() {
+    let help = crate::support::ok_stdout(&["--help"]);
+    let page = read("docs/reference/exit-codes.md");
+    let listed: BTreeSet<String> = tables(&page)
+        .into_iter()
+        .next()
+        .expect("the codes' table")
+        .1
+        .iter()
+        .flat_map(|r| {
+            r[0].split(',')
+                .map(|c| c.trim().to_string())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    // The numbers of --help's "Exit codes:" paragraph.
+    let (_, codes) = help
+        .split_once("Exit codes:")
+        .expect("--help lists the exit codes");
+    let from_help: BTreeSet<String> = codes
+        .split(|c: char| !c.is_ascii_digit())
+        .filter(|t| !t.is_empty())
+        .map(String::from)
+        .collect();
+    assert_eq!(
+        listed, from_help,
+        "docs/reference/exit-codes.md against --help"
+    );
+    assert!(
+        listed.contains("143") && listed.contains("141"),
+        "{listed:?}"
+    );
+}
