@@ -43,7 +43,7 @@ use crate::error::{Error, Result};
 use serde::Serialize;
 
 /// One particle's track: positions at increasing whole frames (gaps allowed).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Track {
     /// The particle's id in the source.
     pub id: i64,

@@ -23,6 +23,8 @@ pub(super) struct Contact {
     pub start: f64,
     /// Normal impact speed [m/s].
     pub v_in: f64,
+    /// World step in which it started (a checkpoint replays a live chain from it).
+    pub step: u64,
     pub normal: Normal,
 }
 

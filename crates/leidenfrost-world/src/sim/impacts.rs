@@ -97,6 +97,7 @@ impl World {
             b.contact = Some(Contact {
                 start: self.t - dt + tau,
                 v_in: speed,
+                step: self.steps,
                 normal,
             });
             b.dirty = true;

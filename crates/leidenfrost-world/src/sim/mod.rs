@@ -13,6 +13,7 @@
 //! flight is never touched by the coupling (no user changes for rapier to process), which
 //! matters for crowds.
 
+mod checkpoint;
 mod contact;
 mod impacts;
 mod observer;
@@ -22,6 +23,7 @@ pub use observer::{
     Cause, ChainSample, Collector, DeathRow, FrameClock, ImpactRow, Observer, Step, TrackRow,
     TrackSampler,
 };
+pub use checkpoint::{Identity, Snapshot, SnapshotError, SnapshotOf};
 pub(crate) use rapier::Rapier;
 pub use rapier::rapier_parameters;
 
@@ -37,7 +39,7 @@ use leidenfrost_model::progress;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -58,7 +60,7 @@ pub fn check_threads(threads: usize) -> Result<()> {
 }
 
 /// Normal-response model of one sphere's impacts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Level {
     /// The live chain model.
@@ -479,7 +481,7 @@ impl World {
     }
 
     /// Whether the run has reached its duration.
-    pub(crate) fn is_finished(&self) -> bool {
+    pub fn is_finished(&self) -> bool {
         self.steps >= self.total_steps
     }
 

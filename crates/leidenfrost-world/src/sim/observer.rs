@@ -2,7 +2,7 @@
 
 use leidenfrost_model::Result;
 use leidenfrost_tracks::{Track, Tracks};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One row of the tracks table.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq, Default)]
@@ -46,7 +46,7 @@ pub struct ImpactRow {
 }
 
 /// Why a sphere stopped bouncing.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Cause {
     /// The empirical fracture hazard (`ageing.fracture_mean_impacts`): it lies where it broke.
@@ -300,7 +300,7 @@ impl Observer for Collector {
 
 /// The instants a camera samples: `subframes` per frame, spread over `exposure` of the frame
 /// interval and centred on the frame's time k / fps (one instant at k / fps without blur).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FrameClock {
     /// Frames per second [1/s].
     pub fps: f64,
@@ -355,7 +355,7 @@ impl FrameClock {
 
 /// Collects every sphere's horizontal track at a camera's frames, in memory, for the track
 /// statistics.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TrackSampler {
     clock: FrameClock,
     tracks: Vec<Track>,

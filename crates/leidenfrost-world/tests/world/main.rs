@@ -2,6 +2,7 @@
 //! property test of hostile scenes. No rerun, no plotters in this binary.
 
 mod ageing;
+mod checkpoint;
 mod coupling;
 mod scene;
 mod scene_props;
