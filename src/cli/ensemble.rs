@@ -12,12 +12,15 @@
 //! - `members/.NNNNN.lock`: the lock of a member being run, held by the one process running it
 //!   (so that concurrent runs of the same or overlapping shards run each member once) and removed
 //!   by it; one left by a killed process is not held and is taken over by the next run.
-//! - `members/.NNNNN.<pid>-<n>.partial`: a member being run, renamed to `NNNNN` when complete;
-//!   one left by a killed run is removed by the next run of the member, under the member's lock.
+//! - `members/.NNNNN.resume`: a member being run, renamed to `NNNNN` when complete. A signal
+//!   stops it with its `checkpoint` (and `--checkpoint-every` writes one as it goes): the next
+//!   run of the member goes on from there, bit for bit as an uninterrupted one, or starts it
+//!   again if the checkpoint cannot be resumed (said on stderr).
 
 use super::print;
 use super::shared::{CacheDirFlag, JsonFlag, YesFlag};
 use leidenfrost::error::{Error, Result};
+use leidenfrost::output::checkpoint;
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::table::CsvStream;
 use leidenfrost::tracks::StatsOptions;
@@ -56,6 +59,10 @@ pub struct EnsembleArgs {
     /// Worker threads of each member's run (default: all cores). Results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Simulated time between checkpoints of each member's run [s] (default: a checkpoint only
+    /// when a signal stops it); a stopped member resumes from its last one.
+    #[arg(long)]
+    checkpoint_every: Option<f64>,
     #[command(flatten)]
     cache_dir: CacheDirFlag,
     #[command(flatten)]
@@ -176,7 +183,111 @@ fn remove_partials(members: &Path, id: usize) {
 
 /// Whether `name` (an entry of `members/`) is a member's lock or partial directory.
 fn is_bookkeeping(name: &str) -> bool {
-    name.starts_with('.') && (name.ends_with(".partial") || name.ends_with(".lock"))
+    name.starts_with('.')
+        && (name.ends_with(".partial") || name.ends_with(".lock") || name.ends_with(".resume"))
+}
+
+/// A member's tables and track sampler, written in its resume directory as it runs.
+struct MemberOutputs {
+    tracks: CsvStream<TrackRow>,
+    impacts: CsvStream<ImpactRow>,
+    deaths: CsvStream<DeathRow>,
+    sampler: TrackSampler,
+}
+
+impl MemberOutputs {
+    /// The member's outputs from its start.
+    fn create(m: &Member, dir: &Path) -> Result<MemberOutputs> {
+        Ok(MemberOutputs {
+            tracks: CsvStream::create_marked(&dir.join("tracks.csv"))?,
+            impacts: CsvStream::create_marked(&dir.join("impacts.csv"))?,
+            deaths: CsvStream::create_marked(&dir.join("deaths.csv"))?,
+            sampler: TrackSampler::new(1.0 / m.scene.output.track_interval),
+        })
+    }
+}
+
+/// The member's outputs and checkpoint as a stopped run of it left them in `dir`, if it left a
+/// checkpoint at `path`; an error if they cannot be resumed.
+fn resume_member(
+    m: &Member,
+    dir: &Path,
+    path: &Path,
+    opts: &RunOptions,
+) -> Result<Option<(MemberOutputs, (checkpoint::Description, sim::Snapshot))>> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let tables = [("tracks", true), ("impacts", true), ("deaths", true)];
+    let (d, snapshot) =
+        super::resume::read(path, &m.scene, opts.fidelity, m.scene.duration, &tables)?;
+    let table = |kind: &str| {
+        d.tables
+            .iter()
+            .find(|t| t.kind == kind)
+            .ok_or_else(|| Error::Internal(format!("no {kind} table in the checkpoint")))
+    };
+    let sampler = serde_json::from_value(d.figures["sampler"].clone())
+        .map_err(|e| Error::Internal(format!("the checkpoint's track sampler: {e}")))?;
+    let outputs = MemberOutputs {
+        tracks: CsvStream::resume(&dir.join("tracks.csv"), "tracks.csv", table("tracks")?)?,
+        impacts: CsvStream::resume(&dir.join("impacts.csv"), "impacts.csv", table("impacts")?)?,
+        deaths: CsvStream::resume(&dir.join("deaths.csv"), "deaths.csv", table("deaths")?)?,
+        sampler,
+    };
+    Ok(Some((outputs, (d, snapshot))))
+}
+
+impl super::resume::Outputs for MemberOutputs {
+    fn mark_tables(&mut self) -> Result<Vec<checkpoint::TableMark>> {
+        Ok(vec![
+            self.tracks.mark("tracks")?,
+            self.impacts.mark("impacts")?,
+            self.deaths.mark("deaths")?,
+        ])
+    }
+
+    fn cut_tables(&mut self, marks: &[checkpoint::TableMark]) {
+        for m in marks {
+            match m.kind.as_str() {
+                "tracks" => self.tracks.cut_to(m),
+                "impacts" => self.impacts.cut_to(m),
+                "deaths" => self.deaths.cut_to(m),
+                _ => {}
+            }
+        }
+    }
+
+    fn figures(&self) -> Value {
+        json!({ "sampler": self.sampler })
+    }
+
+    fn cut_recording(
+        &mut self,
+        _t: f64,
+        _radii: &[f64],
+        _last: bool,
+    ) -> Result<Option<checkpoint::RecordingMark>> {
+        Ok(None)
+    }
+
+    fn observers(&mut self) -> Vec<&mut dyn Observer> {
+        vec![
+            &mut self.tracks,
+            &mut self.impacts,
+            &mut self.deaths,
+            &mut self.sampler,
+        ]
+    }
+}
+
+/// A member's checkpoint, in its resume directory.
+const MEMBER_CHECKPOINT: &str = "checkpoint";
+
+/// How members run: the world's options and the checkpoints' interval [s].
+struct MemberOptions {
+    run: RunOptions,
+    checkpoint_every: Option<f64>,
 }
 
 /// What a run of a shard did, for its report.
@@ -199,6 +310,15 @@ struct Report {
 pub fn ensemble(a: EnsembleArgs) -> Result<()> {
     let threads = a.threads.unwrap_or(0);
     sim::check_threads(threads)?;
+    if let Some(e) = a.checkpoint_every
+        && !(e.is_finite() && e > 0.0 && e <= 1e9)
+    {
+        return Err(Error::invalid(
+            "--checkpoint-every",
+            e,
+            "a simulated time > 0 and at most 1e9 s",
+        ));
+    }
     let plan = ensemble::load_plan(&a.plan)?;
     let shard = match &a.shard {
         Some(s) => Shard::parse(s, "--shard")?,
@@ -260,6 +380,10 @@ pub fn ensemble(a: EnsembleArgs) -> Result<()> {
         cache_dir: Some(cache_dir),
     };
     let started = Instant::now();
+    let opts = MemberOptions {
+        run: opts,
+        checkpoint_every: a.checkpoint_every,
+    };
     let report = run_members(&a.out, &members, &mine, &statuses, &opts, &interrupt)?;
     let wall = started.elapsed().as_secs_f64();
     let done: std::collections::BTreeSet<usize> = report
@@ -337,7 +461,7 @@ fn run_members(
     members: &Path,
     mine: &[&Member],
     statuses: &[MemberState],
-    opts: &RunOptions,
+    opts: &MemberOptions,
     interrupt: &std::sync::atomic::AtomicBool,
 ) -> Result<Report> {
     let mut report = Report::default();
@@ -432,7 +556,7 @@ fn run_locked(
     out: &Path,
     m: &Member,
     lock: MemberLock,
-    opts: &RunOptions,
+    opts: &MemberOptions,
     report: &mut Report,
 ) -> Result<()> {
     let s = status(out, m);
@@ -446,14 +570,22 @@ fn run_locked(
     let target = members.join(ensemble::member_dir_name(m.id));
     let mut staged = Outputs::new();
     staged.check_new_dir("member directory", &target)?;
-    let tmp = staged.reserve(&target);
-    std::fs::create_dir(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    // Run in its resume directory, kept with its checkpoint when a signal stops it.
+    let tmp = members.join(format!(".{}.resume", ensemble::member_dir_name(m.id)));
+    std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
     let t0 = Instant::now();
     if !run_member(m, &tmp, opts)? {
-        // Interrupted (the exit code says so): `staged`, dropped, removes the incomplete member.
-        super::say::err!("interrupted during member {}", m.id);
+        // Interrupted (the exit code says so): the member goes on from its checkpoint.
+        super::say::err!(
+            "interrupted during member {}; its next run resumes from its checkpoint",
+            m.id
+        );
         report.interrupted = true;
         return Ok(());
+    }
+    let checkpoint = tmp.join(MEMBER_CHECKPOINT);
+    if checkpoint.exists() {
+        std::fs::remove_file(&checkpoint).map_err(|e| Error::io(&checkpoint, e))?;
     }
     let mut files = BTreeMap::new();
     for name in MEMBER_FILES {
@@ -474,7 +606,9 @@ fn run_locked(
         files,
     };
     write_text(&tmp.join("member.json"), &manifest.to_text())?;
-    staged.commit()?;
+    std::fs::rename(&tmp, &target).map_err(|e| Error::io(&target, e))?;
+    leidenfrost::output::checkpoint::sync_directory(&target);
+    drop(staged);
     drop(lock);
     report.ran.push(m.id);
     super::say::err!(
@@ -490,22 +624,40 @@ fn write_text(path: &Path, text: &str) -> Result<()> {
 }
 
 /// Runs `m` into `dir`; false if the run was interrupted.
-fn run_member(m: &Member, dir: &Path, opts: &RunOptions) -> Result<bool> {
+fn run_member(m: &Member, dir: &Path, opts: &MemberOptions) -> Result<bool> {
     std::fs::write(dir.join("scene.toml"), &m.scene_text)
         .map_err(|e| Error::io(dir.join("scene.toml"), e))?;
-    let mut tracks = CsvStream::<TrackRow>::create(&dir.join("tracks.csv"))?;
-    let mut impacts = CsvStream::<ImpactRow>::create(&dir.join("impacts.csv"))?;
-    let mut deaths = CsvStream::<DeathRow>::create(&dir.join("deaths.csv"))?;
-    let mut sampler = TrackSampler::new(1.0 / m.scene.output.track_interval);
-    let summary = {
-        let mut observers: Vec<&mut dyn Observer> =
-            vec![&mut tracks, &mut impacts, &mut deaths, &mut sampler];
-        match sim::run(&m.scene, opts, &mut observers) {
-            // Stopped in the response map's build: interrupted before its first step.
-            Err(Error::Interrupted(_)) => return Ok(false),
-            r => r?,
+    let path = dir.join(MEMBER_CHECKPOINT);
+    let mut ck = super::resume::Checkpointing {
+        path: Some(path.clone()),
+        every: opts.checkpoint_every,
+        resumed: None,
+    };
+    let mut outputs = match resume_member(m, dir, &path, &opts.run) {
+        Ok(Some((o, resumed))) => {
+            ck.resumed = Some(resumed);
+            o
+        }
+        Ok(None) => MemberOutputs::create(m, dir)?,
+        Err(e) => {
+            super::say::err!(
+                "member {}: its checkpoint cannot be resumed ({e}); the member starts again",
+                m.id
+            );
+            MemberOutputs::create(m, dir)?
         }
     };
+    let summary = match super::resume::drive(&m.scene, &opts.run, &mut ck, &mut outputs) {
+        // Stopped in the response map's build: interrupted before its first step.
+        Err(Error::Interrupted(_)) => return Ok(false),
+        r => r?,
+    };
+    let MemberOutputs {
+        mut tracks,
+        mut impacts,
+        mut deaths,
+        sampler,
+    } = outputs;
     tracks.finish()?;
     impacts.finish()?;
     deaths.finish()?;

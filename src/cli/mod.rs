@@ -5,6 +5,7 @@ mod bounce;
 mod ensemble;
 mod parts;
 pub mod progress;
+mod resume;
 mod run;
 pub mod say;
 mod shared;

@@ -80,6 +80,8 @@ pub struct RunArgs {
     #[arg(long)]
     no_scene_outputs: bool,
     #[command(flatten)]
+    checkpoint: super::resume::CheckpointArgs,
+    #[command(flatten)]
     cache_dir: CacheDirFlag,
     #[command(flatten)]
     yes: YesFlag,
@@ -126,6 +128,19 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     let camera = a.camera.camera(&sc.plate)?;
     let paths = RunPaths::resolve(&a, &sc)?;
     let duration = a.duration.unwrap_or(sc.duration);
+    let mut ck = a.checkpoint.open(
+        &sc,
+        a.fidelity,
+        duration,
+        &[
+            ("tracks", paths.tracks.is_some()),
+            ("impacts", paths.impacts.is_some()),
+            ("deaths", paths.deaths.is_some()),
+        ],
+    )?;
+    if ck.active() {
+        refuse_with_checkpoints(&a, &paths)?;
+    }
     let cache_dir = a.cache_dir.dir()?;
     super::confirm(
         "the run (spheres x duration / world_step, and the response maps to build)",
@@ -159,10 +174,28 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         None => None,
     };
     let mut film = None;
-    let mut recorder = match &paths.rrd {
+    // Resumed: the recording goes on as its next segment, with the radii of the checkpoint.
+    let segments = ck.resumed.as_ref().and_then(|(d, _)| d.recording.clone());
+    if let (Some(path), Some((d, _))) = (&paths.rrd, &ck.resumed) {
+        check_segments(path, d.recording.as_ref())?;
+    }
+    let recorder = match &paths.rrd {
         Some(path) => {
-            let radii = vec![sc.sphere.radius(); n];
-            let mut rec = Recorder::staged(&mut out, path, &sc.plate, &radii, TRAIL_SECONDS)?;
+            let mut rec = match (&segments, &ck.resumed) {
+                (Some(m), Some((_, snap))) => Recorder::segment(
+                    &mut out,
+                    &segment_path(path, m.segments.len() + 1),
+                    &sc.plate,
+                    snap.radii(),
+                    TRAIL_SECONDS,
+                    &m.id,
+                    snap.t,
+                )?,
+                _ => {
+                    let radii = vec![sc.sphere.radius(); n];
+                    Recorder::staged(&mut out, path, &sc.plate, &radii, TRAIL_SECONDS)?
+                }
+            };
             if let Some(v) = &video {
                 rec.video_tracks(v)?;
             }
@@ -178,7 +211,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         }
         None => None,
     };
-    let mut sinks = Sinks::open(&paths, a.tracks_format, camera, n, &mut out)?;
+    let mut sinks = Sinks::open(&paths, a.tracks_format, camera, n, &mut out, &ck)?;
     let opts = RunOptions {
         fidelity: a.fidelity,
         duration: a.duration,
@@ -186,13 +219,19 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         threads: a.threads.unwrap_or(0),
         cache_dir: Some(cache_dir),
     };
-    let summary = {
-        let mut observers = sinks.observers();
-        if let Some(rec) = recorder.as_mut() {
-            observers.insert(0, rec);
-        }
-        sim::run(&sc, &opts, &mut observers)
+    let mut live = Live {
+        sinks: &mut sinks,
+        out: &mut out,
+        segment: paths.rrd.as_ref().map(|p| {
+            let done = segments.as_ref().map_or(0, |m| m.segments.len());
+            (segment_path(p, done + 1), p.clone())
+        }),
+        segments: segments.map(|m| m.segments).unwrap_or_default(),
+        recorder,
+        plate: sc.plate,
     };
+    let summary = super::resume::drive(&sc, &opts, &mut ck, &mut live);
+    let mut recorder = live.recorder.take();
     sinks.finish()?;
     if let (Some(rec), Ok(s)) = (recorder.as_mut(), &summary)
         && s.interrupted
@@ -288,14 +327,181 @@ impl RunPaths {
     }
 }
 
+/// A table at `path`: written under its temporary name, or with checkpoints with its hash kept,
+/// or resumed at its target where the checkpoint left it (`kind` and `flag` name it).
+fn open_table<T: leidenfrost::output::table::Columns>(
+    out: &mut Outputs,
+    ck: &super::resume::Checkpointing,
+    kind: &str,
+    flag: &str,
+    path: &std::path::Path,
+) -> Result<CsvStream<T>> {
+    if let Some(mark) = ck.mark(kind) {
+        CsvStream::resume(path, flag, mark)
+    } else if ck.active() {
+        CsvStream::create_marked(&out.reserve(path))
+    } else {
+        CsvStream::create(&out.reserve(path))
+    }
+}
+
+/// Outputs a checkpointed run does not follow yet, refused with `--checkpoint` or `--resume`.
+fn refuse_with_checkpoints(a: &RunArgs, paths: &RunPaths) -> Result<()> {
+    let why = "a run without --checkpoint and --resume (its state is not in a checkpoint)";
+    if a.tracks_format == TracksFormat::Trackpy && paths.tracks.is_some() {
+        return Err(Error::invalid("--tracks-format", "trackpy", why));
+    }
+    if let Some(v) = &a.video_tracks {
+        return Err(Error::invalid("--video-tracks", v.display(), why));
+    }
+    if let Some(v) = &a.video {
+        return Err(Error::invalid("--video", v.display(), why));
+    }
+    Ok(())
+}
+
+/// Segment `k` (from 1) of the recording at `path`: `path` itself, then `run.2.rrd`, `run.3.rrd`.
+fn segment_path(path: &std::path::Path, k: usize) -> PathBuf {
+    if k <= 1 {
+        return path.to_path_buf();
+    }
+    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+    let ext = path
+        .extension()
+        .map_or(String::new(), |e| format!(".{}", e.to_string_lossy()));
+    path.with_file_name(format!("{stem}.{k}{ext}"))
+}
+
+/// A resumed run's recording: the checkpoint's run wrote one, and its segments are there.
+fn check_segments(
+    path: &std::path::Path,
+    mark: Option<&leidenfrost::output::checkpoint::RecordingMark>,
+) -> Result<()> {
+    let Some(m) = mark else {
+        return Err(Error::invalid(
+            "--rrd",
+            path.display(),
+            "no recording when resuming a run that wrote none (its start would be missing)",
+        ));
+    };
+    for k in 1..=m.segments.len() {
+        let p = segment_path(path, k);
+        if !p.is_file() {
+            return Err(Error::invalid(
+                "--rrd",
+                path.display(),
+                &format!(
+                    "the recording the checkpoint was written with: its segment {} is missing",
+                    p.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The run's outputs as a checkpointed run sees them.
+struct Live<'a> {
+    sinks: &'a mut Sinks,
+    out: &'a mut Outputs,
+    recorder: Option<Recorder>,
+    /// The recording's segment being written and the recording's path.
+    segment: Option<(PathBuf, PathBuf)>,
+    /// Segments complete, as paths.
+    segments: Vec<String>,
+    plate: leidenfrost::world::plate::Plate,
+}
+
+impl super::resume::Outputs for Live<'_> {
+    fn mark_tables(&mut self) -> Result<Vec<leidenfrost::output::checkpoint::TableMark>> {
+        let mut marks = Vec::new();
+        let s = &mut *self.sinks;
+        if let Some((t, p)) = s.tracks.as_mut() {
+            marks.push(t.mark("tracks")?);
+            self.out.settle(p)?;
+        }
+        if let Some((t, p)) = s.impacts.as_mut() {
+            marks.push(t.mark("impacts")?);
+            self.out.settle(p)?;
+        }
+        if let Some((t, p)) = s.deaths.as_mut() {
+            marks.push(t.mark("deaths")?);
+            self.out.settle(p)?;
+        }
+        Ok(marks)
+    }
+
+    fn cut_tables(&mut self, marks: &[leidenfrost::output::checkpoint::TableMark]) {
+        let s = &mut *self.sinks;
+        for m in marks {
+            match m.kind.as_str() {
+                "tracks" => s.tracks.as_mut().map(|t| t.0.cut_to(m)),
+                "impacts" => s.impacts.as_mut().map(|t| t.0.cut_to(m)),
+                "deaths" => s.deaths.as_mut().map(|t| t.0.cut_to(m)),
+                _ => None,
+            };
+        }
+    }
+
+    fn figures(&self) -> serde_json::Value {
+        serde_json::json!({
+            "trails": self.sinks.trails,
+            "stops": self.sinks.stops.as_ref().map(|s| &s.0),
+        })
+    }
+
+    fn cut_recording(
+        &mut self,
+        t: f64,
+        radii: &[f64],
+        last: bool,
+    ) -> Result<Option<leidenfrost::output::checkpoint::RecordingMark>> {
+        let (Some(rec), Some((current, base))) = (self.recorder.take(), self.segment.clone())
+        else {
+            return Ok(None);
+        };
+        let id = rec.recording_id();
+        if !last {
+            let k = self.segments.len() + 2;
+            let next = segment_path(&base, k);
+            self.recorder = Some(Recorder::segment(
+                self.out,
+                &next,
+                &self.plate,
+                radii,
+                TRAIL_SECONDS,
+                &id,
+                t,
+            )?);
+            self.segment = Some((next, base));
+        }
+        rec.finish()?;
+        self.out.settle(&current)?;
+        self.segments.push(current.display().to_string());
+        Ok(Some(leidenfrost::output::checkpoint::RecordingMark {
+            id,
+            segments: self.segments.clone(),
+        }))
+    }
+
+    fn observers(&mut self) -> Vec<&mut dyn Observer> {
+        let mut observers = self.sinks.observers();
+        if let Some(rec) = self.recorder.as_mut() {
+            observers.insert(0, rec);
+        }
+        observers
+    }
+}
+
 /// What watches the run besides the recording: the tables written as it goes, and what the
 /// figures keep.
 struct Sinks {
     trackpy: Option<FrameSampler<TrackpyWriter>>,
-    tracks: Option<CsvStream<TrackRow>>,
-    impacts: Option<CsvStream<ImpactRow>>,
+    /// The tables, with their targets.
+    tracks: Option<(CsvStream<TrackRow>, PathBuf)>,
+    impacts: Option<(CsvStream<ImpactRow>, PathBuf)>,
     trails: Option<Trails>,
-    deaths: Option<CsvStream<DeathRow>>,
+    deaths: Option<(CsvStream<DeathRow>, PathBuf)>,
     /// At most one per sphere.
     stops: Option<StopTimes>,
 }
@@ -307,6 +513,7 @@ impl Sinks {
         camera: leidenfrost::output::camera::Camera,
         n: usize,
         out: &mut Outputs,
+        ck: &super::resume::Checkpointing,
     ) -> Result<Sinks> {
         // trackpy's table is written as the run goes, at the camera's frames.
         let trackpy = match (&paths.tracks, format) {
@@ -321,20 +528,43 @@ impl Sinks {
         // Tables are written as the run goes; the figure keeps only the last trail.
         let tracks = match (&paths.tracks, format) {
             (Some(path), TracksFormat::Native) => {
-                Some(CsvStream::<TrackRow>::create(&out.reserve(path))?)
+                Some((open_table(out, ck, "tracks", "--tracks", path)?, path.clone()))
             }
             _ => None,
         };
         let impacts = match &paths.impacts {
-            Some(path) => Some(CsvStream::<ImpactRow>::create(&out.reserve(path))?),
+            Some(path) => Some((
+                open_table(out, ck, "impacts", "--impacts", path)?,
+                path.clone(),
+            )),
             None => None,
         };
-        let trails = paths.plot.as_ref().map(|_| Trails::new(n, TRAIL_SECONDS));
+        let figures = ck.resumed.as_ref().map(|(d, _)| &d.figures);
+        let trails = match (&paths.plot, figures.and_then(|f| f.get("trails"))) {
+            (None, _) => None,
+            (Some(_), Some(t)) if !t.is_null() => {
+                Some(serde_json::from_value(t.clone()).map_err(|e| {
+                    Error::Internal(format!("the checkpoint's trails do not decode: {e}"))
+                })?)
+            }
+            (Some(_), _) => Some(Trails::new(n, TRAIL_SECONDS)),
+        };
         let deaths = match &paths.deaths {
-            Some(path) => Some(CsvStream::<DeathRow>::create(&out.reserve(path))?),
+            Some(path) => Some((
+                open_table(out, ck, "deaths", "--deaths", path)?,
+                path.clone(),
+            )),
             None => None,
         };
-        let stops = paths.survival.as_ref().map(|_| StopTimes(Vec::new()));
+        let stops = match (&paths.survival, figures.and_then(|f| f.get("stops"))) {
+            (None, _) => None,
+            (Some(_), Some(t)) if !t.is_null() => {
+                Some(StopTimes(serde_json::from_value(t.clone()).map_err(|e| {
+                    Error::Internal(format!("the checkpoint's stop times do not decode: {e}"))
+                })?))
+            }
+            (Some(_), _) => Some(StopTimes(Vec::new())),
+        };
         Ok(Sinks {
             trackpy,
             tracks,
@@ -350,16 +580,16 @@ impl Sinks {
         if let Some(tp) = self.trackpy.as_mut() {
             observers.push(tp);
         }
-        if let Some(t) = self.tracks.as_mut() {
+        if let Some((t, _)) = self.tracks.as_mut() {
             observers.push(t);
         }
-        if let Some(t) = self.impacts.as_mut() {
+        if let Some((t, _)) = self.impacts.as_mut() {
             observers.push(t);
         }
         if let Some(t) = self.trails.as_mut() {
             observers.push(t);
         }
-        if let Some(t) = self.deaths.as_mut() {
+        if let Some((t, _)) = self.deaths.as_mut() {
             observers.push(t);
         }
         if let Some(t) = self.stops.as_mut() {
@@ -374,9 +604,9 @@ impl Sinks {
             tp.sink.finish()?;
         }
         for table in [
-            self.tracks.as_mut().map(|t| t.finish()),
-            self.impacts.as_mut().map(|t| t.finish()),
-            self.deaths.as_mut().map(|t| t.finish()),
+            self.tracks.as_mut().map(|t| t.0.finish()),
+            self.impacts.as_mut().map(|t| t.0.finish()),
+            self.deaths.as_mut().map(|t| t.0.finish()),
         ]
         .into_iter()
         .flatten()

@@ -2,6 +2,7 @@
 //! contracts of each command, ensembles, tracks against video, and hostile input.
 
 mod commands;
+mod checkpoint;
 mod common;
 mod ensemble;
 mod hardening;

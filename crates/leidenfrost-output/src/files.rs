@@ -437,6 +437,23 @@ impl Outputs {
         self.write(target, |tmp| crate::table::write_csv(tmp, rows))
     }
 
+    /// Renames the output `target` into place now (its temporary synced by the writer first) and
+    /// leaves it out of [`Outputs::commit`] and of the removal on drop: a table that a
+    /// checkpointed run goes on appending to at its target (the writer's open file follows the
+    /// rename). Does nothing for a target not staged (already in place).
+    pub fn settle(&mut self, target: &Path) -> Result<()> {
+        let Some(k) = self.staged.iter().position(|s| s.target == target) else {
+            return Ok(());
+        };
+        let s = self.staged.remove(k);
+        if let Err(e) = std::fs::rename(&s.temporary, &s.target) {
+            remove(&s.temporary);
+            return Err(Error::io(&s.target, e));
+        }
+        crate::checkpoint::sync_directory(&s.target);
+        Ok(())
+    }
+
     /// Renames every output into place, in the order written. A file already at a target is
     /// replaced only here. If a rename fails, the temporaries not yet renamed are removed.
     pub fn commit(mut self) -> Result<()> {

@@ -8,6 +8,7 @@
 
 pub mod audio;
 pub mod camera;
+pub mod checkpoint;
 pub mod files;
 pub mod palette;
 pub mod plot;
@@ -20,3 +21,8 @@ pub mod recording;
 mod rerun;
 pub mod table;
 pub mod video;
+
+/// Lower-case hexadecimal of `bytes`.
+pub(crate) fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}

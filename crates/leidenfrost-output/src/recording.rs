@@ -193,6 +193,7 @@ impl Recorder {
             plate,
             radii,
             trail_seconds,
+            None,
         )
     }
 
@@ -206,7 +207,36 @@ impl Recorder {
         radii: &[f64],
         trail_seconds: f64,
     ) -> Result<Recorder> {
-        Self::open(Target::Staged(out, path), plate, radii, trail_seconds)
+        Self::open(Target::Staged(out, path), plate, radii, trail_seconds, None)
+    }
+
+    /// As [`Recorder::staged`], a further segment of the recording `recording_id` (a resumed
+    /// run's, from `t0` [s] on, with the spheres' radii then): `rerun` opens the segments of one
+    /// id as one recording.
+    pub fn segment(
+        out: &mut Outputs,
+        path: &Path,
+        plate: &Plate,
+        radii: &[f64],
+        trail_seconds: f64,
+        recording_id: &str,
+        t0: f64,
+    ) -> Result<Recorder> {
+        Self::open(
+            Target::Staged(out, path),
+            plate,
+            radii,
+            trail_seconds,
+            Some((recording_id, t0)),
+        )
+    }
+
+    /// The recording's id (shared by its segments).
+    pub fn recording_id(&self) -> String {
+        self.stream()
+            .store_info()
+            .map(|i| i.recording_id().to_string())
+            .unwrap_or_default()
     }
 
     fn open(
@@ -214,6 +244,7 @@ impl Recorder {
         plate: &Plate,
         radii: &[f64],
         trail_seconds: f64,
+        segment: Option<(&str, f64)>,
     ) -> Result<Recorder> {
         check_range("plate radius", plate.radius, 1e-6, 1e3)?;
         check_range("rim height", plate.rim_height, 0.0, 1e3)?;
@@ -260,15 +291,18 @@ impl Recorder {
         .map_err(|e| rerun_error(&recorder.temporary, e))?;
         lock(&encoded).encoder = Some(encoder);
         let sinks: Vec<Box<dyn LogSink>> = vec![Box::new(CheckedSink(encoded))];
+        let mut builder = RecordingStreamBuilder::new("leidenfrost").enabled(true);
+        if let Some((id, _)) = segment {
+            builder = builder.recording_id(id.to_string());
+        }
         recorder.stream = Some(
-            RecordingStreamBuilder::new("leidenfrost")
-                .enabled(true)
+            builder
                 .set_sinks(sinks)
                 .map_err(|e| rerun_error(&recorder.temporary, e))?,
         );
         recorder.log_statics(plate)?;
         let radii = recorder.radii.clone();
-        recorder.log_radii(0.0, &radii)?;
+        recorder.log_radii(segment.map_or(0.0, |s| s.1), &radii)?;
         let sent = blueprint::send(recorder.stream(), trail_seconds);
         recorder.check(sent)?;
         Ok(recorder)

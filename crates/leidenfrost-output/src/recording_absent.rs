@@ -47,6 +47,24 @@ impl Recorder {
         Self::create(path, plate, radii, trail_seconds)
     }
 
+    /// Always an error: this build has no recording.
+    pub fn segment(
+        _out: &mut crate::files::Outputs,
+        path: &Path,
+        plate: &Plate,
+        radii: &[f64],
+        trail_seconds: f64,
+        _recording_id: &str,
+        _t0: f64,
+    ) -> Result<Recorder> {
+        Self::create(path, plate, radii, trail_seconds)
+    }
+
+    /// Unreachable: no recorder exists.
+    pub fn recording_id(&self) -> String {
+        match self.never {}
+    }
+
     /// Unreachable: no recorder exists.
     pub fn video_tracks(&mut self, _tracks: &leidenfrost_tracks::Tracks) -> Result<()> {
         match self.never {}

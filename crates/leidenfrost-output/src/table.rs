@@ -62,11 +62,33 @@ impl Columns for leidenfrost_world::sim::DeathRow {
     const COLUMNS: &'static [&'static str] = &["t", "id", "cause", "impacts", "mass"];
 }
 
+/// A file writer that counts the bytes written and, for checkpoints, hashes them.
+struct Counted {
+    inner: std::io::BufWriter<std::fs::File>,
+    hash: Option<sha2::Sha256>,
+    bytes: u64,
+}
+
+impl std::io::Write for Counted {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let k = self.inner.write(buf)?;
+        if let Some(h) = self.hash.as_mut() {
+            sha2::Digest::update(h, &buf[..k]);
+        }
+        self.bytes += k as u64;
+        Ok(k)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
 /// A CSV table written row by row as a run produces it (nothing kept in memory), header first.
 /// Write it to a temporary path from [`crate::files::Outputs::reserve`], so that the table
 /// appears at its target only when the run ends.
 pub struct CsvStream<T> {
-    out: csv::Writer<std::io::BufWriter<std::fs::File>>,
+    out: csv::Writer<Counted>,
     path: std::path::PathBuf,
     /// Rows written [-].
     pub rows: u64,
@@ -85,18 +107,85 @@ impl<T> std::fmt::Debug for CsvStream<T> {
 impl<T: Columns> CsvStream<T> {
     /// Creates `path` and writes the header.
     pub fn create(path: &Path) -> Result<CsvStream<T>> {
+        Self::create_with(path, None)
+    }
+
+    /// As [`CsvStream::create`], keeping the SHA-256 of what it writes for checkpoints
+    /// ([`CsvStream::mark`]).
+    pub fn create_marked(path: &Path) -> Result<CsvStream<T>> {
+        Self::create_with(path, Some(sha2::Sha256::default()))
+    }
+
+    fn create_with(path: &Path, hash: Option<sha2::Sha256>) -> Result<CsvStream<T>> {
         let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-        let mut out = csv::WriterBuilder::new()
-            .has_headers(false)
-            .from_writer(std::io::BufWriter::new(file));
-        out.write_record(T::COLUMNS)
+        let mut s = Self::writer(path, file, hash, 0, 0);
+        s.out
+            .write_record(T::COLUMNS)
             .map_err(|e| csv_error(path, e))?;
-        Ok(CsvStream {
+        Ok(s)
+    }
+
+    /// The table at `path` continued where a checkpoint left it (`mark`): its bytes checked and
+    /// what follows them cut ([`crate::checkpoint::reopen_table`]); `what` names it.
+    pub fn resume(path: &Path, what: &str, mark: &crate::checkpoint::TableMark) -> Result<Self> {
+        let (file, hash) = crate::checkpoint::reopen_table(path, what, mark)?;
+        Ok(Self::writer(path, file, Some(hash), mark.bytes, mark.rows))
+    }
+
+    fn writer(
+        path: &Path,
+        file: std::fs::File,
+        hash: Option<sha2::Sha256>,
+        bytes: u64,
+        rows: u64,
+    ) -> CsvStream<T> {
+        let out = csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(Counted {
+                inner: std::io::BufWriter::new(file),
+                hash,
+                bytes,
+            });
+        CsvStream {
             out,
             path: path.to_path_buf(),
-            rows: 0,
+            rows,
             row: std::marker::PhantomData,
+        }
+    }
+
+    /// The table as it stands, flushed and synced to its disk: rows, bytes and hash (kind
+    /// `kind`), for a checkpoint. Only for a table made by [`CsvStream::create_marked`] or
+    /// [`CsvStream::resume`].
+    pub fn mark(&mut self, kind: &str) -> Result<crate::checkpoint::TableMark> {
+        // Flushes the csv buffer, then `Counted` and its file buffer.
+        self.out.flush().map_err(|e| Error::io(&self.path, e))?;
+        let counted = self.out.get_ref();
+        counted
+            .inner
+            .get_ref()
+            .sync_data()
+            .map_err(|e| Error::io(&self.path, e))?;
+        let hash = counted
+            .hash
+            .clone()
+            .ok_or_else(|| Error::Internal("a table marked without its hash".into()))?;
+        use sha2::Digest;
+        Ok(crate::checkpoint::TableMark {
+            kind: kind.to_string(),
+            rows: self.rows,
+            bytes: counted.bytes,
+            sha256: crate::hex(&hash.finalize()),
         })
+    }
+
+    /// Cuts the table back to `mark` (after a failed write: the rows after the last checkpoint
+    /// go, the table is the checkpoint's again). Best effort.
+    pub fn cut_to(&mut self, mark: &crate::checkpoint::TableMark) {
+        let _ = self.out.flush();
+        let counted = self.out.get_ref();
+        let _ = counted.inner.get_ref().set_len(mark.bytes);
+        let _ = counted.inner.get_ref().sync_data();
     }
 
     /// Appends one row.

@@ -205,7 +205,7 @@ pub fn survival(path: &Path, spheres: usize, stops: &[f64], duration: f64) -> Re
 
 /// Keeps each sphere's last `seconds` of track samples, for [`tracks`] at the end of a run:
 /// memory is bounded by the trail, not the run.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Trails {
     seconds: f64,
     /// Samples (t [s], x [m], y [m]) by sphere id, oldest first.

@@ -25,6 +25,8 @@ pub struct RecordingFile {
     recording: Vec<Chunk>,
     /// Chunks of the blueprint store(s).
     blueprint: Vec<Chunk>,
+    /// Recording ids of the recording store(s).
+    ids: BTreeSet<String>,
 }
 
 fn bad_file(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -44,10 +46,12 @@ impl RecordingFile {
         let decoder = DecoderApp::decode_eager(std::io::BufReader::new(file))
             .map_err(|e| bad_file(path, e))?;
         let (mut recording, mut blueprint) = (Vec::new(), Vec::new());
+        let mut ids = BTreeSet::new();
         for msg in decoder {
             if let LogMsg::ArrowMsg(store, arrow) = msg.map_err(|e| bad_file(path, e))? {
                 let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| bad_file(path, e))?;
                 if store.is_recording() {
+                    ids.insert(store.recording_id().to_string());
                     recording.push(chunk);
                 } else {
                     blueprint.push(chunk);
@@ -57,7 +61,38 @@ impl RecordingFile {
         Ok(RecordingFile {
             recording,
             blueprint,
+            ids,
         })
+    }
+
+    /// The recording ids of its recording stores (one for a file of one run or segment).
+    pub fn recording_ids(&self) -> &BTreeSet<String> {
+        &self.ids
+    }
+
+    /// Every timed row of the 2-D positions at `entity`: (time [s], positions as logged), in
+    /// time order.
+    pub fn points_2d(&self, entity: &str) -> Vec<(f64, Vec<[f32; 2]>)> {
+        let timeline = TimelineName::from(TIMELINE);
+        let component = Points2D::descriptor_positions().component;
+        let entity = EntityPath::from(entity);
+        let mut rows = Vec::new();
+        for chunk in self
+            .recording
+            .iter()
+            .filter(|c| *c.entity_path() == entity && !c.is_static())
+        {
+            let times = chunk.iter_component_indices(timeline, component);
+            let values = chunk.iter_component::<Position2D>(component);
+            for ((time, _), points) in times.zip(values) {
+                rows.push((
+                    time.as_i64() as f64 * 1e-9,
+                    points.iter().map(|p| [p.x(), p.y()]).collect(),
+                ));
+            }
+        }
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        rows
     }
 
     /// Entity paths of the recording (blueprint excluded; rerun adds `/__properties`), as
