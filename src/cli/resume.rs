@@ -132,6 +132,12 @@ pub fn read(
             snapshot.t
         )));
     }
+    if snapshot.t >= duration - 1e-9 {
+        return Err(refuse(format!(
+            "its run is complete: it stands at the end, t = {} s; a longer --duration extends it",
+            snapshot.t
+        )));
+    }
     for (kind, given) in tables {
         let had = description.tables.iter().any(|m| m.kind == *kind);
         let flag = TABLES.iter().find(|(k, _)| k == kind).map_or("", |t| t.1);
@@ -163,12 +169,8 @@ pub trait Outputs {
     fn figures(&self) -> serde_json::Value;
     /// Closes the recording's segment at simulated time `t` [s] (spheres of `radii` [m] then),
     /// renames it into place and, unless `last`, opens the next one; the recording's mark.
-    fn cut_recording(
-        &mut self,
-        t: f64,
-        radii: &[f64],
-        last: bool,
-    ) -> Result<Option<RecordingMark>>;
+    fn cut_recording(&mut self, t: f64, radii: &[f64], last: bool)
+    -> Result<Option<RecordingMark>>;
     /// The observers of the run.
     fn observers(&mut self) -> Vec<&mut dyn Observer>;
 }
@@ -216,40 +218,65 @@ fn drive_inner(
             break false;
         }
         if let Some(path) = &ck.path {
-            *marks = save(path, &world, outputs, false)?;
+            *marks = save(path, State::of(&world)?, outputs, false)?;
         }
     };
-    if let Some(path) = &ck.path {
-        *marks = save(path, &world, outputs, true)?;
-        if interrupted {
-            // The run goes on from here: no extra final sample where it stopped.
-            return world.finish(&mut (), true);
-        }
+    let Some(path) = &ck.path else {
+        return world.finish(&mut outputs.observers(), interrupted);
+    };
+    let state = State::of(&world)?;
+    if interrupted {
+        *marks = save(path, state, outputs, true)?;
+        // The run goes on from here: no extra final sample where it stopped.
+        return world.finish(&mut (), true);
     }
-    world.finish(&mut outputs.observers(), interrupted)
+    // At the end: the final sample first, into the last segment of the recording.
+    let summary = world.finish(&mut outputs.observers(), false)?;
+    *marks = save(path, state, outputs, true)?;
+    Ok(summary)
 }
 
-/// Writes a checkpoint of `world` and the outputs to `path`; the tables' marks.
+/// The world's part of a checkpoint.
+struct State {
+    bytes: Vec<u8>,
+    identity: Identity,
+    t: f64,
+    complete: bool,
+    radii: Vec<f64>,
+}
+
+impl State {
+    fn of(world: &World) -> Result<State> {
+        let snapshot = world.snapshot()?;
+        Ok(State {
+            bytes: snapshot.to_bytes()?,
+            identity: snapshot.identity.clone(),
+            t: snapshot.t,
+            complete: world.is_finished(),
+            radii: world.radii().to_vec(),
+        })
+    }
+}
+
+/// Writes a checkpoint of the world's `state` and the outputs to `path`; the tables' marks.
 /// `last`: the run ends or stops here (its recording is closed, not continued).
 fn save(
     path: &Path,
-    world: &World,
+    state: State,
     outputs: &mut dyn Outputs,
     last: bool,
 ) -> Result<Vec<TableMark>> {
-    let snapshot = world.snapshot()?;
-    let state = snapshot.to_bytes()?;
     let tables = outputs.mark_tables()?;
-    let recording = outputs.cut_recording(world.time(), world.radii(), last)?;
+    let recording = outputs.cut_recording(state.t, &state.radii, last)?;
     let description = Description {
         tool_version: checkpoint::TOOL_VERSION.to_string(),
-        identity: snapshot.identity.clone(),
-        t: snapshot.t,
-        complete: world.is_finished(),
+        identity: state.identity,
+        t: state.t,
+        complete: state.complete,
         tables: tables.clone(),
         recording,
         figures: outputs.figures(),
     };
-    checkpoint::write(path, &description, &state)?;
+    checkpoint::write(path, &description, &state.bytes)?;
     Ok(tables)
 }

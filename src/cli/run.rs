@@ -111,6 +111,10 @@ pub enum TracksFormat {
     Trackpy,
 }
 
+#[allow(
+    clippy::too_many_lines,
+    reason = "the command's order is its contract: flags, scene, checkpoint, outputs checked, run, outputs completed"
+)]
 pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     // The flags first, then the files they concern.
     sim::check_threads(a.threads.unwrap_or(0))?;
@@ -174,28 +178,10 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         None => None,
     };
     let mut film = None;
-    // Resumed: the recording goes on as its next segment, with the radii of the checkpoint.
     let segments = ck.resumed.as_ref().and_then(|(d, _)| d.recording.clone());
-    if let (Some(path), Some((d, _))) = (&paths.rrd, &ck.resumed) {
-        check_segments(path, d.recording.as_ref())?;
-    }
     let recorder = match &paths.rrd {
         Some(path) => {
-            let mut rec = match (&segments, &ck.resumed) {
-                (Some(m), Some((_, snap))) => Recorder::segment(
-                    &mut out,
-                    &segment_path(path, m.segments.len() + 1),
-                    &sc.plate,
-                    snap.radii(),
-                    TRAIL_SECONDS,
-                    &m.id,
-                    snap.t,
-                )?,
-                _ => {
-                    let radii = vec![sc.sphere.radius(); n];
-                    Recorder::staged(&mut out, path, &sc.plate, &radii, TRAIL_SECONDS)?
-                }
-            };
+            let mut rec = open_recorder(&mut out, path, &sc, &ck)?;
             if let Some(v) = &video {
                 rec.video_tracks(v)?;
             }
@@ -358,6 +344,35 @@ fn refuse_with_checkpoints(a: &RunArgs, paths: &RunPaths) -> Result<()> {
         return Err(Error::invalid("--video", v.display(), why));
     }
     Ok(())
+}
+
+/// The recording at `path`: from the start, or resumed its next segment, with the radii of the
+/// checkpoint (after a check that the segments before are there, and the removal of what a
+/// killed run left of the ones it was writing).
+fn open_recorder(
+    out: &mut Outputs,
+    path: &std::path::Path,
+    sc: &scene::Scene,
+    ck: &super::resume::Checkpointing,
+) -> Result<Recorder> {
+    let Some((d, snap)) = &ck.resumed else {
+        let radii = vec![sc.sphere.radius(); sc.sphere_count()];
+        return Recorder::staged(out, path, &sc.plate, &radii, TRAIL_SECONDS);
+    };
+    check_segments(path, d.recording.as_ref())?;
+    let m = d.recording.as_ref().expect("checked above");
+    for k in 2..=m.segments.len() + 3 {
+        leidenfrost::output::files::remove_stale(&segment_path(path, k));
+    }
+    Recorder::segment(
+        out,
+        &segment_path(path, m.segments.len() + 1),
+        &sc.plate,
+        snap.radii(),
+        TRAIL_SECONDS,
+        &m.id,
+        snap.t,
+    )
 }
 
 /// Segment `k` (from 1) of the recording at `path`: `path` itself, then `run.2.rrd`, `run.3.rrd`.
@@ -527,9 +542,10 @@ impl Sinks {
         };
         // Tables are written as the run goes; the figure keeps only the last trail.
         let tracks = match (&paths.tracks, format) {
-            (Some(path), TracksFormat::Native) => {
-                Some((open_table(out, ck, "tracks", "--tracks", path)?, path.clone()))
-            }
+            (Some(path), TracksFormat::Native) => Some((
+                open_table(out, ck, "tracks", "--tracks", path)?,
+                path.clone(),
+            )),
             _ => None,
         };
         let impacts = match &paths.impacts {
@@ -559,9 +575,9 @@ impl Sinks {
         let stops = match (&paths.survival, figures.and_then(|f| f.get("stops"))) {
             (None, _) => None,
             (Some(_), Some(t)) if !t.is_null() => {
-                Some(StopTimes(serde_json::from_value(t.clone()).map_err(|e| {
-                    Error::Internal(format!("the checkpoint's stop times do not decode: {e}"))
-                })?))
+                Some(StopTimes(serde_json::from_value(t.clone()).map_err(
+                    |e| Error::Internal(format!("the checkpoint's stop times do not decode: {e}")),
+                )?))
             }
             (Some(_), _) => Some(StopTimes(Vec::new())),
         };

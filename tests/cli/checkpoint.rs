@@ -40,7 +40,9 @@ fn run_args<'a>(scene: &'a str, duration: &'a str, threads: &'a str, rrd: bool) 
 /// The binary with `args` in `dir`, its response maps cached in `cache`.
 fn command(dir: &Path, cache: &Path, args: &[&str]) -> Command {
     let mut c = bin();
-    c.current_dir(dir).args(args).env("LEIDENFROST_CACHE", cache);
+    c.current_dir(dir)
+        .args(args)
+        .env("LEIDENFROST_CACHE", cache);
     c
 }
 
@@ -75,8 +77,14 @@ fn wait_for_tracks(child: &mut Child, dir: &Path, more: u64) {
     let start_size = size();
     let start = Instant::now();
     while size() < start_size + more {
-        assert!(child.try_wait().unwrap().is_none(), "the run ended too soon");
-        assert!(start.elapsed() < Duration::from_secs(120), "the run never got going");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended too soon"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "the run never got going"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
 }
@@ -128,7 +136,10 @@ fn stopped_run(
             let before = std::fs::metadata(&ck).and_then(|m| m.modified()).ok();
             let start = Instant::now();
             while std::fs::metadata(&ck).and_then(|m| m.modified()).ok() == before {
-                assert!(child.try_wait().unwrap().is_none(), "the run ended too soon");
+                assert!(
+                    child.try_wait().unwrap().is_none(),
+                    "the run ended too soon"
+                );
                 assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint");
                 std::thread::sleep(Duration::from_millis(5));
             }
@@ -204,6 +215,20 @@ fn same_recording(whole: &Path, resumed: &Path) {
     }
     assert_eq!(ids.len(), 1, "one recording id over the segments: {ids:?}");
     let whole_points = one.points_2d("top/spheres");
+    if points.len() != whole_points.len() {
+        let ta: Vec<f64> = points.iter().map(|p| p.0).collect();
+        let tb: Vec<f64> = whole_points.iter().map(|p| p.0).collect();
+        let k = ta
+            .iter()
+            .zip(&tb)
+            .position(|(a, b)| a != b)
+            .unwrap_or(ta.len().min(tb.len()));
+        eprintln!(
+            "DEBUG first difference at {k}: {:?} vs {:?}",
+            &ta[k.saturating_sub(2)..(k + 3).min(ta.len())],
+            &tb[k.saturating_sub(2)..(k + 3).min(tb.len())]
+        );
+    }
     assert_eq!(points.len(), whole_points.len(), "frames");
     assert!(points == whole_points, "positions differ");
 }
@@ -262,9 +287,10 @@ fn the_lifetime_scene_with_deaths_resumes_byte_identical() {
     let cache = scratch_cache();
     let d = fresh_dir("lifetime-scene");
     // Faster ageing, so that spheres die within the test's seconds.
-    let text = std::fs::read_to_string(LIFETIME)
-        .unwrap()
-        .replace("fracture_mean_impacts = 1000.0", "fracture_mean_impacts = 60.0");
+    let text = std::fs::read_to_string(LIFETIME).unwrap().replace(
+        "fracture_mean_impacts = 1000.0",
+        "fracture_mean_impacts = 60.0",
+    );
     let scene = d.join("lifetime.toml");
     std::fs::write(&scene, text).unwrap();
     let mut args = run_args(s(&scene), "8", "2", false);
@@ -282,7 +308,8 @@ fn the_lifetime_scene_with_deaths_resumes_byte_identical() {
     let deaths = std::fs::read_to_string(whole.0.join("d.csv")).unwrap();
     assert!(deaths.lines().count() > 3, "spheres die: {deaths}");
     assert!(
-        std::fs::read(whole.0.join("s.png")).unwrap() == std::fs::read(resumed.0.join("s.png")).unwrap(),
+        std::fs::read(whole.0.join("s.png")).unwrap()
+            == std::fs::read(resumed.0.join("s.png")).unwrap(),
         "the survival figure is the same"
     );
 }
@@ -363,7 +390,10 @@ fn bad_checkpoints_are_refused_with_their_reason() {
     corrupted[k] ^= 0x40;
     put(&corrupted);
     let err = refused_resume(&d, &args, &[]);
-    assert!(err.contains("corrupted") && err.contains("SHA-256"), "{err}");
+    assert!(
+        err.contains("corrupted") && err.contains("SHA-256"),
+        "{err}"
+    );
 
     put(&ck[..ck.len() / 2]);
     let err = refused_resume(&d, &args, &[]);
@@ -410,14 +440,20 @@ fn bad_checkpoints_are_refused_with_their_reason() {
     changed[40] ^= 0x01;
     std::fs::write(d.join("t.csv"), &changed).unwrap();
     let err = refused_resume(&d, &args, &[]);
-    assert!(err.contains("--tracks") && err.contains("changed since"), "{err}");
+    assert!(
+        err.contains("--tracks") && err.contains("changed since"),
+        "{err}"
+    );
     std::fs::write(d.join("t.csv"), &tables[..tables.len() / 2]).unwrap();
     let err = refused_resume(&d, &args, &[]);
     assert!(err.contains("fewer than"), "{err}");
     std::fs::remove_file(d.join("i.csv")).unwrap();
     std::fs::write(d.join("t.csv"), &tables).unwrap();
     let err = refused_resume(&d, &args, &[]);
-    assert!(err.contains("--impacts") && err.contains("cannot be opened"), "{err}");
+    assert!(
+        err.contains("--impacts") && err.contains("cannot be opened"),
+        "{err}"
+    );
     // Nothing was touched by the refusals.
     assert!(std::fs::read(d.join("t.csv")).unwrap() == tables);
     assert!(std::fs::read(d.join("ck")).unwrap() == ck);
@@ -467,7 +503,10 @@ fn a_full_disk_stops_the_run_with_exit_1_and_the_last_checkpoint_intact() {
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("No space left on device"), "{err}");
-    assert!(err.contains(".csv") || err.contains("ck"), "names the file: {err}");
+    assert!(
+        err.contains(".csv") || err.contains("ck"),
+        "names the file: {err}"
+    );
     let left: Vec<String> = listing(&d)
         .into_iter()
         .filter(|n| n.contains(".partial"))

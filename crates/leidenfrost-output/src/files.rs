@@ -199,6 +199,14 @@ fn remove_stale_temporaries(target: &Path) {
     }
 }
 
+/// Removes what killed processes left beside `target` (made absolute first): its temporary
+/// names whose process is no longer running, as [`Outputs::check`] does for its outputs.
+pub fn remove_stale(target: &Path) {
+    if let Ok(full) = canonical(target) {
+        remove_stale_temporaries(&full);
+    }
+}
+
 /// Checks a directory the command writes into as it goes, created if missing (a cache, an
 /// ensemble's directory; `what` names it): it is a directory, or it does not exist yet and
 /// the nearest existing one above it is a directory, so it can be created. Refusals are bad

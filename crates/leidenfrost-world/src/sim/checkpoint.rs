@@ -109,8 +109,14 @@ impl Identity {
         let mut physics = scene.clone();
         physics.duration = 0.0;
         let o = &mut physics.output;
-        (o.tracks, o.impacts, o.rrd, o.plot, o.deaths, o.survival_plot) =
-            (None, None, None, None, None, None);
+        (
+            o.tracks,
+            o.impacts,
+            o.rrd,
+            o.plot,
+            o.deaths,
+            o.survival_plot,
+        ) = (None, None, None, None, None, None);
         let json = serde_json::to_vec(&physics)
             .map_err(|e| Error::Internal(format!("the scene does not serialise: {e}")))?;
         Ok(Identity {
@@ -347,6 +353,7 @@ impl World {
         rapier.integration_parameters = world.rapier.world.integration_parameters;
         rapier.gravity = world.rapier.world.gravity;
         world.rapier.world = rapier;
+        let mut contacts = Vec::new();
         for (k, (b, s)) in world.bodies.iter_mut().zip(snapshot.bodies).enumerate() {
             if world.rapier.world.bodies.get(s.handle).is_none()
                 || world.rapier.world.colliders.get(s.collider).is_none()
@@ -374,42 +381,13 @@ impl World {
                 lost: s.lost,
                 traced: s.traced,
             };
-            b.contact = match s.contact {
-                None => None,
-                Some(ContactSnapshot::Timed {
-                    start,
-                    v_in,
-                    step,
-                    contact_time,
-                    release_speed,
-                }) => Some(Contact {
-                    start,
-                    v_in,
-                    step,
-                    normal: Normal::Timed {
-                        contact_time,
-                        release_speed,
-                    },
-                }),
-                Some(ContactSnapshot::Chain { start, v_in, step }) => {
-                    let mut cfg =
-                        ImpactConfig::from_speed(b.params, world.numerics, v_in, world.plate.hot);
-                    cfg.trace_interval = b.traced.then_some(TRACE_INTERVAL);
-                    let run = ImpactRun::start(&cfg).map_err(|e| e.with_step_field("model.dt"))?;
-                    let mut c = Contact {
-                        start,
-                        v_in,
-                        step,
-                        normal: Normal::Chain(Box::new(run)),
-                    };
-                    // The same advances as the run made, step by step (stage 4).
-                    for j in step..=snapshot.steps {
-                        c.advance_to(j as f64 * world.dt)
-                            .map_err(|e| e.with_step_field("model.dt"))?;
-                    }
-                    Some(c)
-                }
-            };
+            if let Some(c) = s.contact {
+                contacts.push((k, c));
+            }
+        }
+        for (k, c) in contacts {
+            let contact = world_contact(c, &world.bodies[k], &world, snapshot.steps)?;
+            world.bodies[k].contact = Some(contact);
         }
         world.radii = snapshot.radii;
         world.next_radii = snapshot.next_radii;
@@ -436,6 +414,44 @@ impl World {
         world.progress.set_position(world.steps);
         Ok(world)
     }
+}
+
+/// A contact of sphere `b` restored in `world` at world step `steps`: a timed one as it was, a
+/// live chain replayed from its first touch through the same advances as the run made (stage 4).
+fn world_contact(c: ContactSnapshot, b: &Body, world: &World, steps: u64) -> Result<Contact> {
+    Ok(match c {
+        ContactSnapshot::Timed {
+            start,
+            v_in,
+            step,
+            contact_time,
+            release_speed,
+        } => Contact {
+            start,
+            v_in,
+            step,
+            normal: Normal::Timed {
+                contact_time,
+                release_speed,
+            },
+        },
+        ContactSnapshot::Chain { start, v_in, step } => {
+            let mut cfg = ImpactConfig::from_speed(b.params, world.numerics, v_in, world.plate.hot);
+            cfg.trace_interval = b.traced.then_some(TRACE_INTERVAL);
+            let run = ImpactRun::start(&cfg).map_err(|e| e.with_step_field("model.dt"))?;
+            let mut c = Contact {
+                start,
+                v_in,
+                step,
+                normal: Normal::Chain(Box::new(run)),
+            };
+            for j in step..=steps {
+                c.advance_to(j as f64 * world.dt)
+                    .map_err(|e| e.with_step_field("model.dt"))?;
+            }
+            c
+        }
+    })
 }
 
 impl World {

@@ -19,11 +19,11 @@ mod impacts;
 mod observer;
 mod rapier;
 
+pub use checkpoint::{Identity, Snapshot, SnapshotError, SnapshotOf};
 pub use observer::{
     Cause, ChainSample, Collector, DeathRow, FrameClock, ImpactRow, Observer, Step, TrackRow,
     TrackSampler,
 };
-pub use checkpoint::{Identity, Snapshot, SnapshotError, SnapshotOf};
 pub(crate) use rapier::Rapier;
 pub use rapier::rapier_parameters;
 

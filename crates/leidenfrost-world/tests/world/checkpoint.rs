@@ -14,7 +14,12 @@ fn scene(toml: &str) -> Scene {
 /// The summary's statistics (not its wall-clock times).
 fn statistics(s: &RunSummary) -> String {
     let mut v = serde_json::to_value(s).unwrap();
-    for k in ["wall_seconds", "realtime_factor", "chain_wall_seconds", "map_from_cache"] {
+    for k in [
+        "wall_seconds",
+        "realtime_factor",
+        "chain_wall_seconds",
+        "map_from_cache",
+    ] {
         v.as_object_mut().unwrap().remove(k);
     }
     v.to_string()
@@ -51,17 +56,29 @@ fn check(sc: &Scene, stops: &[f64], threads: &[usize]) -> (usize, usize) {
         let (c, s, replayed) = run_resumed(sc, &opts, stops);
         live += replayed;
         assert!(whole.impacts.len() > 3, "impacts happen");
-        assert_eq!(c.tracks.len(), whole.tracks.len(), "{threads} threads: track rows");
+        assert_eq!(
+            c.tracks.len(),
+            whole.tracks.len(),
+            "{threads} threads: track rows"
+        );
         // Bit for bit: the rows' f64 as bits.
         let bits = |r: &leidenfrost_world::sim::TrackRow| {
             [r.t, r.x, r.y, r.z, r.vx, r.vy, r.vz].map(f64::to_bits)
         };
         for (a, b) in c.tracks.iter().zip(&whole.tracks) {
-            assert_eq!((a.id, bits(a)), (b.id, bits(b)), "{threads} threads: {a:?} vs {b:?}");
+            assert_eq!(
+                (a.id, bits(a)),
+                (b.id, bits(b)),
+                "{threads} threads: {a:?} vs {b:?}"
+            );
         }
         assert_eq!(c.impacts, whole.impacts, "{threads} threads: impacts");
         assert_eq!(c.deaths, whole.deaths, "{threads} threads: deaths");
-        assert_eq!(statistics(&s), statistics(&whole.summary), "{threads} threads");
+        assert_eq!(
+            statistics(&s),
+            statistics(&whole.summary),
+            "{threads} threads"
+        );
         deaths = whole.deaths.len();
     }
     (deaths, live)
