@@ -18,6 +18,12 @@
 #                                "--partition=long --time=04:00:00 --account=me"; each task
 #                                asks for one CPU unless this says otherwise (--cpus-per-task)
 #   LEIDENFROST_MERGE_SBATCH_ARGS  extra sbatch options for the merge job only (after the above)
+#   LEIDENFROST_SIGNAL_SECONDS   seconds before a task's time limit at which Slurm signals it
+#                                (--signal=B:TERM@..., default 120): the member running stops
+#                                with its checkpoint, the task is requeued (--requeue) and its
+#                                next run resumes the member where it stopped
+#   LEIDENFROST_CHECKPOINT_EVERY  simulated seconds between members' checkpoints (optional; a
+#                                node that dies then costs at most this much of a member)
 # Slurm's own SBATCH_PARTITION, SBATCH_ACCOUNT, SBATCH_TIMELIMIT... apply to all three jobs.
 # Logs: DIR/slurm/ensemble-ARRAYID_TASK.out and DIR/slurm/merge-JOBID.out.
 #
@@ -46,6 +52,14 @@ dir="$(realpath -e "$2")"
 # A plan the binary rejects fails here, before anything is queued.
 "$bin" ensemble "$plan" --out "$dir" --list >/dev/null
 
+signal_seconds="${LEIDENFROST_SIGNAL_SECONDS:-120}"
+case "$signal_seconds" in
+    '' | *[!0-9]*) echo "LEIDENFROST_SIGNAL_SECONDS must be a whole number of seconds, not '$signal_seconds'" >&2; exit 2 ;;
+esac
+ensemble_args=(ensemble "$plan" --out "$dir")
+if [ -n "${LEIDENFROST_CHECKPOINT_EVERY:-}" ]; then
+    ensemble_args+=(--checkpoint-every "$LEIDENFROST_CHECKPOINT_EVERY")
+fi
 read -ra extra <<<"${LEIDENFROST_SBATCH_ARGS:-}"
 read -ra merge_extra <<<"${LEIDENFROST_MERGE_SBATCH_ARGS:-}"
 # ${a[@]+"${a[@]}"}: an empty array under set -u is an error in bash < 4.4 (e.g. RHEL 7).
@@ -53,11 +67,26 @@ read -ra merge_extra <<<"${LEIDENFROST_MERGE_SBATCH_ARGS:-}"
 # how a site exports the environment to jobs (--export, SBATCH_EXPORT).
 q() { printf '%q ' "$@"; }
 
-# --parsable prints "jobid" or "jobid;cluster".
+# --parsable prints "jobid" or "jobid;cluster". A task signalled before its time limit (or
+# pre-empted) stops its member with a checkpoint (exit 143) and requeues itself: its next run
+# skips the complete members and resumes that one. The log is appended to across requeues.
 array_id="$(sbatch --parsable --job-name=leidenfrost-ensemble --array="0-$((shards - 1))" \
-    --ntasks=1 --output="$dir/slurm/ensemble-%A_%a.out" ${extra[@]+"${extra[@]}"} <<JOB
+    --ntasks=1 --output="$dir/slurm/ensemble-%A_%a.out" --open-mode=append \
+    --signal="B:TERM@$signal_seconds" --requeue ${extra[@]+"${extra[@]}"} <<JOB
 #!/usr/bin/env bash
-exec $(q "$bin" ensemble "$plan" --out "$dir")
+$(q "$bin" "${ensemble_args[@]}") &
+child=\$!
+stopped=0
+trap 'stopped=1; kill -TERM \$child 2>/dev/null' TERM
+wait \$child; rc=\$?
+# A trapped signal ends the first wait early: wait for the member's checkpoint.
+if [ \$stopped = 1 ]; then wait \$child; rc=\$?; fi
+if [ \$stopped = 1 ] && [ \$rc = 143 ]; then
+    echo "signalled: requeueing task \$SLURM_JOB_ID to resume from its checkpoint"
+    scontrol requeue "\$SLURM_JOB_ID" && exit 0
+    echo "scontrol requeue failed: run the array task again to resume" >&2
+fi
+exit \$rc
 JOB
 )"
 array_id="${array_id%%;*}"

@@ -243,10 +243,13 @@ struct State {
     t: f64,
     complete: bool,
     radii: Vec<f64>,
+    /// When the checkpoint began (its cost is reported).
+    started: std::time::Instant,
 }
 
 impl State {
     fn of(world: &World) -> Result<State> {
+        let started = std::time::Instant::now();
         let snapshot = world.snapshot()?;
         Ok(State {
             bytes: snapshot.to_bytes()?,
@@ -254,6 +257,7 @@ impl State {
             t: snapshot.t,
             complete: world.is_finished(),
             radii: world.radii().to_vec(),
+            started,
         })
     }
 }
@@ -268,6 +272,7 @@ fn save(
 ) -> Result<Vec<TableMark>> {
     let tables = outputs.mark_tables()?;
     let recording = outputs.cut_recording(state.t, &state.radii, last)?;
+    let started = state.started;
     let description = Description {
         tool_version: checkpoint::TOOL_VERSION.to_string(),
         identity: state.identity,
@@ -278,5 +283,13 @@ fn save(
         figures: outputs.figures(),
     };
     checkpoint::write(path, &description, &state.bytes)?;
+    let size = std::fs::metadata(path).map_or(0, |m| m.len());
+    super::say::err!(
+        "checkpoint {} at t = {:.3} s: {:.1} kB in {:.3} s",
+        path.display(),
+        state.t,
+        size as f64 / 1e3,
+        started.elapsed().as_secs_f64()
+    );
     Ok(tables)
 }

@@ -524,3 +524,123 @@ fn a_full_disk_stops_the_run_with_exit_1_and_the_last_checkpoint_intact() {
     let whole = whole_run("full-disk-whole", &args, &cache);
     same_tables(&whole, &(copy, o.stdout));
 }
+
+/// An ensemble plan of two fig1a members at chain detail.
+fn chain_plan(dir: &Path) -> PathBuf {
+    let p = dir.join("plan.toml");
+    std::fs::write(
+        &p,
+        format!(
+            "scene = \"{FIG1A}\"\nseed = 3\n[set]\nduration = 8.0\nfidelity = \"chain\"\n\
+             [[members]]\n\"kicks.fraction\" = 0.2\n[[members]]\n\"kicks.fraction\" = 0.3\n"
+        ),
+    )
+    .unwrap();
+    p
+}
+
+/// An ensemble whose members are stopped mid-run (SIGTERM, then `kill -9` after a periodic
+/// checkpoint) resumes them from their checkpoints: its members' tables and the merged table
+/// are those of an ensemble run without stops.
+#[test]
+fn ensemble_members_resume_from_their_checkpoints() {
+    let d = fresh_dir("ensemble-resume");
+    let plan = chain_plan(&d);
+    let (whole, stopped) = (d.join("whole"), d.join("stopped"));
+    let ensemble = |out: &Path| {
+        let mut c = bin();
+        c.args([
+            "ensemble",
+            s(&plan),
+            "--out",
+            s(out),
+            "--threads",
+            "1",
+            "--yes",
+        ])
+        .args(["--checkpoint-every", "1"])
+        .env("LEIDENFROST_CACHE", scratch_cache());
+        c
+    };
+    let o = ensemble(&whole).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let work = stopped.join("members/.00000.resume");
+    for (k, kill9) in [(0, false), (1, true)] {
+        let mut child = ensemble(&stopped)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        let before = std::fs::metadata(work.join("tracks.csv")).map_or(0, |m| m.len());
+        while std::fs::metadata(work.join("tracks.csv")).map_or(0, |m| m.len()) < before + 100_000 {
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "stop {k}: ended too soon"
+            );
+            assert!(
+                start.elapsed() < Duration::from_secs(120),
+                "never got going"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        if kill9 {
+            let ck = work.join("checkpoint");
+            let seen = std::fs::metadata(&ck).and_then(|m| m.modified()).ok();
+            while std::fs::metadata(&ck).and_then(|m| m.modified()).ok() == seen {
+                assert!(child.try_wait().unwrap().is_none(), "no checkpoint");
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            signal(&child, libc::SIGKILL);
+            child.wait().unwrap();
+        } else {
+            signal(&child, libc::SIGTERM);
+            assert_eq!(child.wait().unwrap().code(), Some(143));
+        }
+        assert!(
+            work.join("checkpoint").is_file(),
+            "stop {k}: its checkpoint"
+        );
+    }
+    let o = ensemble(&stopped).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !err.contains("starts again"),
+        "resumed, not started again: {err}"
+    );
+    for id in ["00000", "00001"] {
+        for t in ["tracks.csv", "impacts.csv", "deaths.csv", "summary.json"] {
+            let (a, b) = (
+                std::fs::read(whole.join("members").join(id).join(t)).unwrap(),
+                std::fs::read(stopped.join("members").join(id).join(t)).unwrap(),
+            );
+            assert!(a == b, "member {id}: {t} differs");
+        }
+    }
+    for out in [&whole, &stopped] {
+        let o = bin().args(["merge", s(out)]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    // Byte for byte but for the members' wall-clock times.
+    let without_wall = |out: &Path| -> Vec<Vec<String>> {
+        let text = std::fs::read_to_string(out.join("merged.csv")).unwrap();
+        let rows: Vec<Vec<String>> = text
+            .lines()
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect();
+        let wall = rows[0].iter().position(|c| c == "wall_seconds").unwrap();
+        rows.into_iter()
+            .map(|mut r| {
+                r.remove(wall);
+                r
+            })
+            .collect()
+    };
+    assert_eq!(
+        without_wall(&whole),
+        without_wall(&stopped),
+        "the merged tables agree"
+    );
+    assert_eq!(listing(&stopped.join("members")), ["00000", "00001"]);
+}

@@ -237,7 +237,7 @@ fn a_killed_member_is_redone_and_complete_ones_are_not() {
             .flatten()
             .any(|e| {
                 let n = e.file_name().to_string_lossy().into_owned();
-                n.starts_with(".00001.") && n.ends_with(".partial")
+                n.starts_with(".00001.") && (n.ends_with(".partial") || n.ends_with(".resume"))
             })
     };
     let start = Instant::now();

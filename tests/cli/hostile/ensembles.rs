@@ -78,8 +78,14 @@ fn partial_of(out: &Path, id: usize) -> bool {
         .flatten()
         .any(|e| {
             let n = e.file_name().to_string_lossy().into_owned();
-            n.starts_with(&prefix) && n.ends_with(".partial")
+            n.starts_with(&prefix) && (n.ends_with(".partial") || n.ends_with(".resume"))
         })
+}
+
+/// Whether member `id` is under way: its tracks table in its resume directory has rows.
+fn running(out: &Path, id: usize) -> bool {
+    let t = out.join(format!("members/.{id:05}.resume/tracks.csv"));
+    std::fs::metadata(t).is_ok_and(|m| m.len() > 1000)
 }
 
 fn spawn_json(args: &[&str]) -> std::process::Child {
@@ -194,17 +200,11 @@ fn a_member_held_by_a_killed_process_is_taken_over_and_its_leftovers_removed() {
     a.wait().unwrap();
     // A's lock went with it: B takes member 0 over (removing A's partial) and runs it.
     // Stop B once it is running member 0 itself; it reports the member pending.
-    let a_pid = a.id();
+    // (A's member 0 waits in its resume directory, without a checkpoint: A was killed.)
+    let b_pid = b.id().to_string();
     wait_for(&mut b, "B took member 0 over", || {
-        std::fs::read_dir(out.join("members"))
-            .unwrap()
-            .flatten()
-            .all(|e| {
-                !e.file_name()
-                    .to_string_lossy()
-                    .contains(&format!(".{a_pid}-"))
-            })
-            && partial_of(&out, 0)
+        std::fs::read_to_string(out.join("members/.00000.lock")).is_ok_and(|p| p == b_pid)
+            && running(&out, 0)
     });
     unsafe {
         libc::kill(b.id() as i32, libc::SIGTERM);
@@ -214,7 +214,11 @@ fn a_member_held_by_a_killed_process_is_taken_over_and_its_leftovers_removed() {
     assert_eq!(v["interrupted"], true, "{v}");
     assert_eq!(ids(&v, "ran"), [1]);
     assert_eq!(ids(&v, "pending"), [0]);
-    assert_eq!(members(&out), ["00001"], "no partial, no lock left");
+    assert_eq!(
+        members(&out),
+        [".00000.resume", "00001"],
+        "no partial, no lock left; member 0 to resume"
+    );
 
     // A dead process's lock and partials (pid 999999 is beyond pid_max; our own pid stands
     // for a pid reused by an unrelated live process): all removed by the next run of member 0.
@@ -236,13 +240,13 @@ fn a_member_held_by_a_killed_process_is_taken_over_and_its_leftovers_removed() {
 }
 
 #[test]
-fn an_interrupted_ensemble_says_so_in_its_json_and_leaves_no_partial_member() {
+fn an_interrupted_ensemble_says_so_in_its_json_and_leaves_the_member_to_resume() {
     for (signal, code) in [(libc::SIGINT, 130), (libc::SIGTERM, 143)] {
         let d = fresh_dir(&format!("ens-int{signal}"));
         let p = timed(&d, &[(0.3, false), (20.0, true), (0.3, false)]);
         let out = d.join("out");
         let mut c = spawn_json(&["ensemble", s(&p), "--out", s(&out), "--json"]);
-        wait_for(&mut c, "member 1 started", || partial_of(&out, 1));
+        wait_for(&mut c, "member 1 under way", || running(&out, 1));
         unsafe {
             libc::kill(c.id() as i32, signal);
         }
@@ -251,7 +255,9 @@ fn an_interrupted_ensemble_says_so_in_its_json_and_leaves_no_partial_member() {
         assert_eq!(v["interrupted"], true, "{v}");
         assert_eq!(ids(&v, "ran"), [0]);
         assert_eq!(ids(&v, "pending"), [1, 2]);
-        assert_eq!(members(&out), ["00000"]);
+        // Member 1 stopped with its checkpoint, to go on from (not a member yet).
+        assert_eq!(members(&out), [".00001.resume", "00000"]);
+        assert!(out.join("members/.00001.resume/checkpoint").is_file());
     }
 }
 
