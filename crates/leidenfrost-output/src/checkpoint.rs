@@ -263,3 +263,91 @@ pub fn reopen_table(path: &Path, what: &str, mark: &TableMark) -> Result<(std::f
         .map_err(|e| Error::io(path, e))?;
     Ok((f, hash))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn description(version: &str) -> Description {
+        Description {
+            tool_version: version.to_string(),
+            identity: Identity {
+                scene: "0".repeat(64),
+                fidelity: leidenfrost_world::scene::Fidelity::Map,
+                spheres: 3,
+            },
+            t: 1.5,
+            complete: false,
+            tables: vec![TableMark {
+                kind: "tracks".into(),
+                rows: 2,
+                bytes: 40,
+                sha256: "ab".repeat(32),
+            }],
+            recording: None,
+            figures: serde_json::Value::Null,
+        }
+    }
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("leidenfrost-ck-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d.join("ck")
+    }
+
+    /// What is written reads back whole, its state bit for bit; no temporary file is left.
+    #[test]
+    fn a_checkpoint_reads_back_as_written() {
+        let p = scratch("roundtrip");
+        let state: Vec<u8> = (0..=255).collect();
+        let size = write(&p, &description(TOOL_VERSION), &state).unwrap();
+        assert_eq!(size, std::fs::metadata(&p).unwrap().len());
+        let c = read(&p).unwrap();
+        assert_eq!(c.world, state);
+        assert_eq!(c.description.tables, description(TOOL_VERSION).tables);
+        assert_eq!(c.description.t, 1.5);
+        let names: Vec<_> = std::fs::read_dir(p.parent().unwrap()).unwrap().collect();
+        assert_eq!(names.len(), 1, "only the checkpoint");
+    }
+
+    /// A checkpoint of another version of the tool is refused naming both versions.
+    #[test]
+    fn another_version_is_refused_naming_both() {
+        let p = scratch("version");
+        write(&p, &description("0.0.1"), b"state").unwrap();
+        let e = read(&p).err().expect("refused").to_string();
+        assert!(
+            e.contains("leidenfrost 0.0.1") && e.contains(TOOL_VERSION),
+            "{e}"
+        );
+        assert!(read(&p).err().unwrap().is_bad_input());
+    }
+
+    /// A table whose first bytes are the mark's is cut to them and reopened at their end; one
+    /// that changed is refused.
+    #[test]
+    fn tables_are_checked_against_their_mark_and_cut_back() {
+        let p = scratch("table");
+        let kept = b"t,id\n0.0,1\n";
+        let mark = TableMark {
+            kind: "tracks".into(),
+            rows: 1,
+            bytes: kept.len() as u64,
+            sha256: crate::hex(&Sha256::digest(kept)),
+        };
+        let mut longer = kept.to_vec();
+        longer.extend_from_slice(b"0.1,1\n0.2,");
+        std::fs::write(&p, &longer).unwrap();
+        let (mut f, _) = reopen_table(&p, "--tracks", &mark).unwrap();
+        f.write_all(b"next\n").unwrap();
+        drop(f);
+        assert_eq!(std::fs::read(&p).unwrap(), b"t,id\n0.0,1\nnext\n");
+        std::fs::write(&p, b"t,id\n0.0,2\n").unwrap();
+        let e = reopen_table(&p, "--tracks", &mark)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("changed since"), "{e}");
+    }
+}
