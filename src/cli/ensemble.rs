@@ -574,11 +574,21 @@ fn run_locked(
     let tmp = members.join(format!(".{}.resume", ensemble::member_dir_name(m.id)));
     std::fs::create_dir_all(&tmp).map_err(|e| Error::io(&tmp, e))?;
     let t0 = Instant::now();
-    if !run_member(m, &tmp, opts)? {
+    let ran = run_member(m, &tmp, opts);
+    if !tmp.join(MEMBER_CHECKPOINT).exists() && !matches!(ran, Ok(true)) {
+        // Stopped or failed before its first checkpoint: nothing to go on from.
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    if !ran? {
         // Interrupted (the exit code says so): the member goes on from its checkpoint.
         super::say::err!(
-            "interrupted during member {}; its next run resumes from its checkpoint",
-            m.id
+            "interrupted during member {}; {}",
+            m.id,
+            if tmp.exists() {
+                "its next run resumes from its checkpoint"
+            } else {
+                "stopped before its first step, it starts again next time"
+            }
         );
         report.interrupted = true;
         return Ok(());

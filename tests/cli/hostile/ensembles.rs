@@ -214,11 +214,14 @@ fn a_member_held_by_a_killed_process_is_taken_over_and_its_leftovers_removed() {
     assert_eq!(v["interrupted"], true, "{v}");
     assert_eq!(ids(&v, "ran"), [1]);
     assert_eq!(ids(&v, "pending"), [0]);
-    assert_eq!(
-        members(&out),
-        [".00000.resume", "00001"],
-        "no partial, no lock left; member 0 to resume"
-    );
+    // Member 0 waits with its checkpoint (unless the signal came before its first step).
+    let resume = out.join("members/.00000.resume");
+    let left: Vec<String> = members(&out)
+        .into_iter()
+        .filter(|n| n != ".00000.resume")
+        .collect();
+    assert_eq!(left, ["00001"], "no partial, no lock left");
+    assert!(!resume.exists() || resume.join("checkpoint").is_file());
 
     // A dead process's lock and partials (pid 999999 is beyond pid_max; our own pid stands
     // for a pid reused by an unrelated live process): all removed by the next run of member 0.
