@@ -6,6 +6,7 @@ mod ensemble;
 mod generate;
 mod parts;
 pub mod progress;
+mod resume;
 mod run;
 pub mod say;
 mod shared;

@@ -215,6 +215,14 @@ pub fn default_cache_dir() -> PathBuf {
     std::env::temp_dir().join("leidenfrost-cache")
 }
 
+/// Removes what killed processes left beside `target` (made absolute first): its temporary
+/// names whose process is no longer running, as [`Outputs::check`] does for its outputs.
+pub fn remove_stale(target: &Path) {
+    if let Ok(full) = canonical(target) {
+        remove_stale_temporaries(&full);
+    }
+}
+
 /// Checks a directory the command writes into as it goes, created if missing (a cache, an
 /// ensemble's directory; `what` names it): it is a directory, or it does not exist yet and
 /// the nearest existing one above it is a directory, so it can be created. Refusals are bad
@@ -451,6 +459,23 @@ impl Outputs {
     /// Writes `rows` as a CSV table to `target`.
     pub fn csv<T: serde::Serialize + Default>(&mut self, target: &Path, rows: &[T]) -> Result<()> {
         self.write(target, |tmp| crate::table::write_csv(tmp, rows))
+    }
+
+    /// Renames the output `target` into place now (its temporary synced by the writer first) and
+    /// leaves it out of [`Outputs::commit`] and of the removal on drop: a table that a
+    /// checkpointed run goes on appending to at its target (the writer's open file follows the
+    /// rename). Does nothing for a target not staged (already in place).
+    pub fn settle(&mut self, target: &Path) -> Result<()> {
+        let Some(k) = self.staged.iter().position(|s| s.target == target) else {
+            return Ok(());
+        };
+        let s = self.staged.remove(k);
+        if let Err(e) = std::fs::rename(&s.temporary, &s.target) {
+            remove(&s.temporary);
+            return Err(Error::io(&s.target, e));
+        }
+        crate::checkpoint::sync_directory(&s.target);
+        Ok(())
     }
 
     /// Renames every output into place, in the order written. A file already at a target is

@@ -40,6 +40,8 @@ struct StartInputs<'a> {
     t: f64,
     dt: f64,
     g: f64,
+    /// The world's step count (the step this contact starts in, for a checkpoint's replay).
+    steps: u64,
 }
 
 impl StartInputs<'_> {
@@ -122,6 +124,7 @@ impl StartInputs<'_> {
         b.contact = Some(Contact {
             start: self.t - self.dt + tau,
             v_in: speed,
+            step: self.steps,
             normal,
         });
         b.dirty = true;
@@ -290,6 +293,7 @@ impl World {
             t: self.t,
             dt: self.dt,
             g: self.g,
+            steps: self.steps,
         };
         let one = |(i, ((b, c), v)): SphereMut<'_>| {
             inputs

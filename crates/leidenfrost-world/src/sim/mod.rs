@@ -13,11 +13,13 @@
 //! flight is never touched by the coupling (no user changes for rapier to process), which
 //! matters for crowds.
 
+mod checkpoint;
 mod contact;
 mod impacts;
 mod observer;
 mod rapier;
 
+pub use checkpoint::{Identity, Snapshot, SnapshotError, SnapshotOf};
 pub use observer::{
     Cause, ChainSample, Collector, DeathRow, FrameClock, ImpactRow, Observer, Step, TrackRow,
     TrackSampler,
@@ -38,7 +40,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::prelude::*;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -75,7 +77,7 @@ pub(crate) fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
 }
 
 /// Normal-response model of one sphere's impacts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Level {
     /// The live chain model.
@@ -499,7 +501,7 @@ impl World {
     }
 
     /// Whether the run has reached its duration.
-    pub(crate) fn is_finished(&self) -> bool {
+    pub fn is_finished(&self) -> bool {
         self.steps >= self.total_steps
     }
 
