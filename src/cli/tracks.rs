@@ -265,7 +265,7 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
                 .filter(|v| v.is_finite())
                 .fold(f64::NAN, f64::max);
             s += &format!(
-                "  F_s relaxation {} s at k {:.1} /m; alpha_2 peak {}; velocity kurtosis {:.2}, {:.2}\n  hexatic {:.3} (local {:.3}); mean cluster {:.2} spheres; number-fluctuation exponent {}; polar order {:.3}\n  free time mean {} s, free path mean {} m\n",
+                "  F_s relaxation {} s at k {:.1} /m; alpha_2 peak {}; velocity kurtosis {:.2}, {:.2}\n  hexatic {} (local {}); mean cluster {:.2} spheres; number-fluctuation exponent {}; polar order {}\n  free time mean {} s, free path mean {} m\n",
                 fmt_opt(tau),
                 d.self_scattering
                     .wavenumbers
@@ -275,11 +275,11 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
                 fmt_opt(a2.is_finite().then_some(a2)),
                 st.velocity_components.kurtosis[0],
                 st.velocity_components.kurtosis[1],
-                x.hexatic.global,
-                x.hexatic.local_mean,
+                fmt_num(x.hexatic.global),
+                fmt_num(x.hexatic.local_mean),
                 x.clusters.mean_size,
                 fmt_opt(x.number_fluctuations.exponent),
-                x.velocity.polar_order,
+                fmt_num(x.velocity.polar_order),
                 fmt_opt(
                     st.collisions
                         .mean_free_time
@@ -297,21 +297,21 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
         for (n, _, st) in sets.iter().skip(1) {
             let d = sets[0].2.distance(st);
             s += &format!(
-                "{n} against {}: speed KS {:.3}, ln-MSD RMS {:.3}, VACF RMS {:.3}, g(r) RMS {:.3}\n  F_s RMS {:.3}, alpha_2 RMS {:.3}, S(k) RMS {:.3}, hexatic {:.3}, g_6 RMS {:.3}, cluster size {:.3}, C_vv RMS {:.3}, polar {:.3}, free time {:.3}\n",
+                "{n} against {}: speed KS {}, ln-MSD RMS {}, VACF RMS {}, g(r) RMS {}\n  F_s RMS {}, alpha_2 RMS {}, S(k) RMS {}, hexatic {}, g_6 RMS {}, cluster size {}, C_vv RMS {}, polar {}, free time {}\n",
                 sets[0].0,
-                d.speed_ks,
-                d.msd_log_rms,
-                d.vacf_rms,
-                d.pair_correlation_rms,
-                d.self_scattering_rms,
-                d.non_gaussian_rms,
-                d.structure_factor_rms,
-                d.hexatic_difference,
-                d.g6_rms,
-                d.cluster_size_relative,
-                d.velocity_correlation_rms,
-                d.polar_order_difference,
-                d.free_time_relative
+                fmt_num(d.speed_ks),
+                fmt_num(d.msd_log_rms),
+                fmt_num(d.vacf_rms),
+                fmt_num(d.pair_correlation_rms),
+                fmt_num(d.self_scattering_rms),
+                fmt_num(d.non_gaussian_rms),
+                fmt_num(d.structure_factor_rms),
+                fmt_num(d.hexatic_difference),
+                fmt_num(d.g6_rms),
+                fmt_num(d.cluster_size_relative),
+                fmt_num(d.velocity_correlation_rms),
+                fmt_num(d.polar_order_difference),
+                fmt_num(d.free_time_relative)
             );
         }
         s.trim_end().to_string()
@@ -348,7 +348,17 @@ fn write_curves(path: &Path, sets: &[(String, Format, TrackStats)]) -> Result<()
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
-    v.map_or("-".into(), |x| format!("{x:.3}"))
+    v.map_or("-".into(), fmt_num)
+}
+
+/// A statistic to three decimals, or `-` where it is undefined (NaN: e.g. psi_6 of spheres with
+/// no neighbour within the rule's reach, or a distance between two such statistics).
+fn fmt_num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.3}")
+    } else {
+        "-".into()
+    }
 }
 
 #[derive(Args)]

@@ -569,3 +569,26 @@ fn filmed_tracks_go_into_the_recording_beside_the_simulated_ones() {
     assert_eq!(refused.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A few spheres far apart have no neighbours for psi_6: the statistics that need them are
+/// printed as undefined (`-`), never as NaN, and the JSON has null there, not a number.
+#[test]
+fn statistics_without_neighbours_print_no_nan() {
+    let dir = fresh_dir("no-neighbours");
+    let t = dir.join("t.csv");
+    crate::support::ok_stdout(&[
+        "run",
+        FIG1A,
+        "--duration",
+        "1",
+        "--no-scene-outputs",
+        "--tracks",
+        s(&t),
+    ]);
+    let text = crate::support::ok_stdout(&["tracks", s(&t), s(&t)]);
+    assert!(!text.contains("NaN"), "{text}");
+    assert!(text.contains("(local -)"), "{text}");
+    let json = ok_json(&["tracks", s(&t), "--json"]);
+    let local = &json["datasets"][0]["stats"]["structure"]["hexatic"]["local_mean"];
+    assert!(local.is_null(), "{local}");
+}
