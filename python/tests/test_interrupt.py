@@ -34,6 +34,8 @@ def test_ctrl_c_stops_a_run_within_a_second_and_leaves_nothing(tmp_path):
     out.mkdir()
     p = subprocess.Popen(
         [sys.executable, "-c", CHILD, str(out), str(SCENES / "fig1a.toml")],
+        # `python -c` puts its working directory first on sys.path: not the source tree's.
+        cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -66,12 +68,15 @@ import leidenfrost as lf
 signal.signal(signal.SIGINT, signal.default_int_handler)
 print("running", flush=True)
 try:
-    lf.sweep(points=400, progress=False)
+    # Long enough (~1 min on one fast core) that the signal always lands mid-sweep.
+    lf.sweep(points=20000, progress=False)
 except KeyboardInterrupt:
     print("KeyboardInterrupt", repr(time.time()), flush=True)
     sys.exit(42)
 """
-    p = subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-c", child], cwd=tmp_path, stdout=subprocess.PIPE, text=True
+    )
     try:
         assert p.stdout.readline().strip() == "running"
         time.sleep(1.5)
