@@ -10,7 +10,7 @@ use leidenfrost::output::camera::{FrameSampler, TrackpyWriter};
 use leidenfrost::output::files::Outputs;
 use leidenfrost::output::plot;
 use leidenfrost::output::recording::{self, Recorder};
-use leidenfrost::output::video::{ImageSink, Look, PngSequence, Renderer};
+use leidenfrost::output::video::{Images, Look, Renderer, subframes};
 use leidenfrost::tracks::read::{Format, Units, read_tracks};
 use leidenfrost::tracks::{Arena, StatsOptions, TrackStats, Tracks};
 use leidenfrost::world::calibrate::{self, KickSearch};
@@ -408,37 +408,6 @@ pub struct RenderArgs {
     json: JsonFlag,
 }
 
-/// Instants per frame for a motion blur over `blur` of the frame interval (odd, so the middle
-/// one is the frame's time).
-fn subframes(blur: f64) -> u32 {
-    if blur > 0.0 { 7 } else { 1 }
-}
-
-/// An MP4 or PNG-sequence sink.
-enum Images {
-    #[cfg(feature = "h264")]
-    Mp4(Box<leidenfrost::output::video::Mp4Writer>),
-    Png(PngSequence),
-}
-
-impl ImageSink for Images {
-    fn frame(&mut self, grey: &[u8]) -> Result<()> {
-        match self {
-            #[cfg(feature = "h264")]
-            Images::Mp4(w) => w.frame(grey),
-            Images::Png(p) => p.frame(grey),
-        }
-    }
-
-    fn finish(&mut self) -> Result<()> {
-        match self {
-            #[cfg(feature = "h264")]
-            Images::Mp4(w) => w.finish(),
-            Images::Png(p) => p.finish(),
-        }
-    }
-}
-
 #[allow(
     clippy::too_many_lines,
     reason = "flags checked before the scene, then the run through the camera with its sinks, in that order"
@@ -497,24 +466,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
         )?;
     }
     let tmp = out.reserve(&a.out);
-    let images = if mp4 {
-        #[cfg(feature = "h264")]
-        {
-            Images::Mp4(Box::new(leidenfrost::output::video::Mp4Writer::create(
-                &tmp, &camera, frames,
-            )?))
-        }
-        #[cfg(not(feature = "h264"))]
-        {
-            return Err(leidenfrost::error::Error::invalid(
-                "--out",
-                a.out.display(),
-                "a directory for PNG frames: this build has no H.264 (built without the h264 feature)",
-            ));
-        }
-    } else {
-        Images::Png(PngSequence::create(&tmp, &camera)?)
-    };
+    let images = Images::create(&tmp, mp4, &camera, frames, "--out", &a.out)?;
     let sub = subframes(a.blur);
     let truth = match &a.truth {
         Some(t) => Some(TrackpyWriter::create(&out.reserve(t), camera, sub)?),

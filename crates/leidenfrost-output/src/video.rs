@@ -281,6 +281,73 @@ pub fn read_png_sequence(dir: &Path) -> Result<(VideoInfo, Vec<Vec<u8>>)> {
 #[cfg(feature = "h264")]
 pub use h264::{Mp4Writer, read_mp4};
 
+/// Instants per frame for a motion blur over `blur` of the frame interval (odd, so the middle
+/// one is the frame's time).
+pub fn subframes(blur: f64) -> u32 {
+    if blur > 0.0 { 7 } else { 1 }
+}
+
+/// A rendered video's sink: an H.264 MP4 file or a sequence of PNG frames.
+pub enum Images {
+    /// An MP4 file.
+    #[cfg(feature = "h264")]
+    Mp4(Box<Mp4Writer>),
+    /// PNG frames in a directory.
+    Png(PngSequence),
+}
+
+impl Images {
+    /// Creates the sink at `tmp` (the staged path of `out`): an MP4 of `frames` frames when
+    /// `mp4`, else a PNG sequence. A build without H.264 refuses an MP4 as bad input of `key`.
+    pub fn create(
+        tmp: &Path,
+        mp4: bool,
+        camera: &Camera,
+        frames: u64,
+        key: &str,
+        out: &Path,
+    ) -> Result<Images> {
+        if mp4 {
+            #[cfg(feature = "h264")]
+            {
+                Ok(Images::Mp4(Box::new(Mp4Writer::create(
+                    tmp, camera, frames,
+                )?)))
+            }
+            #[cfg(not(feature = "h264"))]
+            {
+                let _ = frames;
+                Err(Error::invalid(
+                    key,
+                    out.display(),
+                    "a directory for PNG frames: this build has no H.264 (built without the h264 feature)",
+                ))
+            }
+        } else {
+            let _ = (frames, key, out);
+            Ok(Images::Png(PngSequence::create(tmp, camera)?))
+        }
+    }
+}
+
+impl ImageSink for Images {
+    fn frame(&mut self, grey: &[u8]) -> Result<()> {
+        match self {
+            #[cfg(feature = "h264")]
+            Images::Mp4(w) => w.frame(grey),
+            Images::Png(p) => p.frame(grey),
+        }
+    }
+
+    fn finish(&mut self) -> Result<()> {
+        match self {
+            #[cfg(feature = "h264")]
+            Images::Mp4(w) => w.finish(),
+            Images::Png(p) => p.finish(),
+        }
+    }
+}
+
 #[cfg(feature = "h264")]
 mod h264 {
     //! MP4 files of H.264: OpenH264 (bundled source) and shiguredo_mp4.

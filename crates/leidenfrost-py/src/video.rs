@@ -7,7 +7,7 @@ use crate::work::{blocking, to_py};
 use leidenfrost::error::{Error, Result, check_count, check_range};
 use leidenfrost::output::camera::{Camera, FrameSampler, FrameSink, TrackpyWriter};
 use leidenfrost::output::files::{Outputs, check_directory, default_cache_dir};
-use leidenfrost::output::video::{ImageSink, Look, PngSequence, Renderer};
+use leidenfrost::output::video::{Images, Look, Renderer, subframes};
 use leidenfrost::tracks::Arena;
 use leidenfrost::tracks::read::{Units, parse_tracks};
 use leidenfrost::world::calibrate::{self, KickSearch, View};
@@ -62,31 +62,6 @@ struct RenderOptions {
     seed: u64,
     threads: Option<usize>,
     cache_dir: Option<PathBuf>,
-}
-
-/// An MP4 or PNG-sequence sink.
-enum Images {
-    #[cfg(feature = "h264")]
-    Mp4(Box<leidenfrost::output::video::Mp4Writer>),
-    Png(PngSequence),
-}
-
-impl ImageSink for Images {
-    fn frame(&mut self, grey: &[u8]) -> Result<()> {
-        match self {
-            #[cfg(feature = "h264")]
-            Images::Mp4(w) => w.frame(grey),
-            Images::Png(p) => p.frame(grey),
-        }
-    }
-
-    fn finish(&mut self) -> Result<()> {
-        match self {
-            #[cfg(feature = "h264")]
-            Images::Mp4(w) => w.finish(),
-            Images::Png(p) => p.finish(),
-        }
-    }
 }
 
 fn fidelity_of(f: Option<String>) -> Result<Option<Fidelity>> {
@@ -150,26 +125,8 @@ pub fn render(
         let frames = (duration * camera.fps).floor() as u64 + 1;
         let cache_dir = cache(o.cache_dir)?;
         let tmp = outputs.reserve(&out);
-        let images = if mp4 {
-            #[cfg(feature = "h264")]
-            {
-                Images::Mp4(Box::new(leidenfrost::output::video::Mp4Writer::create(
-                    &tmp, &camera, frames,
-                )?))
-            }
-            #[cfg(not(feature = "h264"))]
-            {
-                return Err(Error::invalid(
-                    "out",
-                    out.display(),
-                    "a directory for PNG frames: this build has no H.264",
-                ));
-            }
-        } else {
-            Images::Png(PngSequence::create(&tmp, &camera)?)
-        };
-        // Instants per frame: odd, the middle one the frame's time (the command line's).
-        let sub = if o.blur > 0.0 { 7 } else { 1 };
+        let images = Images::create(&tmp, mp4, &camera, frames, "out", &out)?;
+        let sub = subframes(o.blur);
         let truth_sink = match &truth {
             Some(t) => Some(TrackpyWriter::create(&outputs.reserve(t), camera, sub)?),
             None => None,
