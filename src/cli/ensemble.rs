@@ -645,6 +645,11 @@ fn run_member(m: &Member, dir: &Path, opts: &MemberOptions) -> Result<bool> {
     };
     let mut outputs = match resume_member(m, dir, &path, &opts.run) {
         Ok(Some((o, resumed))) => {
+            super::say::err!(
+                "member {}: resumed from its checkpoint at t = {:.3} s",
+                m.id,
+                resumed.0.t
+            );
             ck.resumed = Some(resumed);
             o
         }
