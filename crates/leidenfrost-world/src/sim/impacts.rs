@@ -3,6 +3,7 @@
 //! the normal motion until they release the sphere with its kick.
 
 use super::contact::{Contact, ContactState, Normal};
+use super::pool::Stage;
 use super::{
     Body, Cause, DeathRow, ImpactRow, Level, Observer, PARALLEL_CHUNK, PARALLEL_SPHERES,
     TRACE_INTERVAL, WAKE_SPEED, World,
@@ -261,10 +262,12 @@ impl ApplyInputs<'_> {
 }
 
 impl World {
-    /// Whether the per-sphere stages go to the pool: with more than one worker and enough
-    /// spheres that waking it pays (the result is the same either way).
-    pub(super) fn parallel_stages(&self) -> bool {
-        self.pool.current_num_threads() > 1 && self.bodies.len() >= PARALLEL_SPHERES
+    /// Whether the per-sphere stage `stage` goes to the pool: with more than one worker, enough
+    /// spheres, and the pool measured cheaper for it (the result is the same either way).
+    pub(super) fn parallel_stage(&self, stage: Stage) -> bool {
+        self.pool.current_num_threads() > 1
+            && self.bodies.len() >= PARALLEL_SPHERES
+            && self.pool_choice[stage as usize].parallel()
     }
 
     /// Stage 3: rim walls, spheres lost over the edge, and new contacts: a sphere that crossed
@@ -273,7 +276,7 @@ impl World {
     /// (rapier, the observer, the counts) in sphere order.
     pub(super) fn start_contacts(&mut self, observer: &mut dyn Observer) -> Result<()> {
         let started = Instant::now();
-        let parallel = self.parallel_stages();
+        let parallel = self.parallel_stage(Stage::Start);
         let World {
             bodies,
             centres,
@@ -282,6 +285,7 @@ impl World {
             prev_centres,
             prev,
             pool,
+            pool_choice,
             ..
         } = self;
         let inputs = StartInputs {
@@ -300,26 +304,29 @@ impl World {
                 .sphere(b, c, v, radii[i], prev_centres[i], prev[i])
                 .map(|e| (i, e))
         };
-        let events: Vec<(usize, Started)> = if parallel {
-            pool.install(|| {
-                bodies
-                    .par_iter_mut()
-                    .zip(centres.par_iter_mut())
-                    .zip(vels.par_iter_mut())
-                    .enumerate()
-                    .with_min_len(PARALLEL_CHUNK)
-                    .filter_map(one)
-                    .collect()
-            })
-        } else {
-            bodies
-                .iter_mut()
-                .zip(centres.iter_mut())
-                .zip(vels.iter_mut())
-                .enumerate()
-                .filter_map(one)
-                .collect()
-        };
+        let events: Vec<(usize, Started)> =
+            pool_choice[Stage::Start as usize].timed(parallel, || {
+                if parallel {
+                    pool.install(|| {
+                        bodies
+                            .par_iter_mut()
+                            .zip(centres.par_iter_mut())
+                            .zip(vels.par_iter_mut())
+                            .enumerate()
+                            .with_min_len(PARALLEL_CHUNK)
+                            .filter_map(one)
+                            .collect()
+                    })
+                } else {
+                    bodies
+                        .iter_mut()
+                        .zip(centres.iter_mut())
+                        .zip(vels.iter_mut())
+                        .enumerate()
+                        .filter_map(one)
+                        .collect()
+                }
+            });
         let mut any_live = false;
         for (i, event) in events {
             match event {
@@ -358,29 +365,37 @@ impl World {
 
     fn advance_chains_inner(&mut self) -> Result<()> {
         let t = self.t;
-        let advance = |b: &mut Body| b.contact.as_mut().and_then(|c| c.advance_to(t).err());
-        let live = self
-            .bodies
-            .iter()
-            .filter(|b| b.contact.as_ref().is_some_and(Contact::is_live))
-            .count();
-        // Waking the pool costs more than one contact's step: go parallel from two up.
+        let advance = |(i, b): (usize, &mut Body)| {
+            b.contact
+                .as_mut()
+                .and_then(|c| c.advance_to(t).err())
+                .map(|e| (i, e))
+        };
+        let is_live = |b: &Body| b.contact.as_ref().is_some_and(Contact::is_live);
+        let live = self.bodies.iter().filter(|b| is_live(b)).count();
+        // Waking the pool costs more than one contact's step: go parallel from two up, each
+        // live chain a task of its own (they are few and their costs unequal, so a worker that
+        // took a range of spheres would leave the other idle); the rest, cheap, stay here.
         let failure = if live >= 2 {
-            let bodies = &mut self.bodies;
-            self.pool
-                .install(|| {
-                    bodies
-                        .par_iter_mut()
-                        .filter_map(advance)
-                        .collect::<Vec<_>>()
-                })
-                .into_iter()
-                .next()
+            let (chains, rest): (Vec<_>, Vec<_>) = self
+                .bodies
+                .iter_mut()
+                .enumerate()
+                .partition(|(_, b)| is_live(b));
+            let mut failed: Vec<(usize, Error)> = self.pool.install(|| {
+                chains
+                    .into_par_iter()
+                    .with_max_len(1)
+                    .filter_map(advance)
+                    .collect()
+            });
+            failed.extend(rest.into_iter().filter_map(advance));
+            failed.into_iter().min_by_key(|(i, _)| *i)
         } else {
-            self.bodies.iter_mut().find_map(advance)
+            self.bodies.iter_mut().enumerate().find_map(advance)
         };
         match failure {
-            Some(e) => Err(e.with_step_field("model.dt")),
+            Some((_, e)) => Err(e.with_step_field("model.dt")),
             None => Ok(()),
         }
     }
@@ -390,13 +405,14 @@ impl World {
     /// parallel for crowds), then the releases' reports and ageing in sphere order.
     pub(super) fn apply_contacts(&mut self, observer: &mut dyn Observer) -> Result<()> {
         let started = Instant::now();
-        let parallel = self.parallel_stages();
+        let parallel = self.parallel_stage(Stage::Apply);
         let World {
             bodies,
             centres,
             vels,
             radii,
             pool,
+            pool_choice,
             ..
         } = self;
         let inputs = ApplyInputs {
@@ -410,26 +426,29 @@ impl World {
         };
         let one =
             |(i, ((b, c), v)): SphereMut<'_>| inputs.sphere(i, b, c, v, radii[i]).map(|e| (i, e));
-        let releases: Vec<(usize, Result<Released>)> = if parallel {
-            pool.install(|| {
-                bodies
-                    .par_iter_mut()
-                    .zip(centres.par_iter_mut())
-                    .zip(vels.par_iter_mut())
-                    .enumerate()
-                    .with_min_len(PARALLEL_CHUNK)
-                    .filter_map(one)
-                    .collect()
-            })
-        } else {
-            bodies
-                .iter_mut()
-                .zip(centres.iter_mut())
-                .zip(vels.iter_mut())
-                .enumerate()
-                .filter_map(one)
-                .collect()
-        };
+        let releases: Vec<(usize, Result<Released>)> =
+            pool_choice[Stage::Apply as usize].timed(parallel, || {
+                if parallel {
+                    pool.install(|| {
+                        bodies
+                            .par_iter_mut()
+                            .zip(centres.par_iter_mut())
+                            .zip(vels.par_iter_mut())
+                            .enumerate()
+                            .with_min_len(PARALLEL_CHUNK)
+                            .filter_map(one)
+                            .collect()
+                    })
+                } else {
+                    bodies
+                        .iter_mut()
+                        .zip(centres.iter_mut())
+                        .zip(vels.iter_mut())
+                        .enumerate()
+                        .filter_map(one)
+                        .collect()
+                }
+            });
         let any_live = releases
             .iter()
             .any(|(_, r)| r.as_ref().is_ok_and(|r| r.live));

@@ -17,7 +17,10 @@ mod checkpoint;
 mod contact;
 mod impacts;
 mod observer;
+mod pool;
 mod rapier;
+
+use pool::Stage;
 
 pub use checkpoint::{Identity, Snapshot, SnapshotError, SnapshotOf};
 pub use observer::{
@@ -52,8 +55,9 @@ const WAKE_SPEED: f64 = 1e-3;
 /// Sampling interval of chain traces of recorded spheres [s].
 const TRACE_INTERVAL: f64 = 2e-5;
 
-/// Fewest spheres for which the per-sphere stages go to the pool (below, waking it costs more
-/// than the work).
+/// Fewest spheres for which a per-sphere stage may go to the pool (below, waking it costs more
+/// than the work); from there each stage times both ways and takes the cheaper
+/// ([`pool::PoolChoice`]).
 const PARALLEL_SPHERES: usize = 64;
 
 /// Fewest spheres a worker takes at once.
@@ -330,6 +334,9 @@ pub struct World {
     wall: Instant,
     /// Wall-clock time spent in live chains so far [s].
     chain_wall: f64,
+    /// Whether each per-sphere stage ([`Stage`]) goes to the pool, from its timings (not part
+    /// of the state: either way gives the same numbers).
+    pool_choice: [pool::PoolChoice; 4],
 }
 
 /// Runs `scene` to its end (or until interrupted), reporting to `observer`.
@@ -489,6 +496,7 @@ impl World {
             progress: progress::start(total_steps, "run: world steps"),
             wall,
             chain_wall: 0.0,
+            pool_choice: Default::default(),
         };
         world.read_state();
         world.remember_gaps();
@@ -617,17 +625,20 @@ impl World {
             let (gap, nrm) = plate.gap_and_normal(centres[i], radii[i]);
             *p = (gap, dot(vels[i], nrm));
         };
-        if self.parallel_stages() {
-            let prev = &mut self.prev;
-            self.pool.install(|| {
-                prev.par_iter_mut()
-                    .enumerate()
-                    .with_min_len(PARALLEL_CHUNK)
-                    .for_each(one);
-            });
-        } else {
-            self.prev.iter_mut().enumerate().for_each(one);
-        }
+        let parallel = self.parallel_stage(Stage::Gaps);
+        let (prev, pool) = (&mut self.prev, &self.pool);
+        self.pool_choice[Stage::Gaps as usize].timed(parallel, || {
+            if parallel {
+                pool.install(|| {
+                    prev.par_iter_mut()
+                        .enumerate()
+                        .with_min_len(PARALLEL_CHUNK)
+                        .for_each(one);
+                });
+            } else {
+                prev.iter_mut().enumerate().for_each(one);
+            }
+        });
     }
 
     /// Ends the run: the final positions to `observer`, and the summary.

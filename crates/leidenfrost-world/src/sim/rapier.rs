@@ -2,7 +2,7 @@
 //! the spheres' bodies, shared with the bare baseline world, and the stages that move the
 //! world's f64 state into and out of rapier.
 
-use super::{Body, PARALLEL_CHUNK, World};
+use super::{Body, PARALLEL_CHUNK, Stage, World};
 use crate::scene::Scene;
 use leidenfrost_model::material::Sphere;
 use rapier3d::prelude::*;
@@ -76,23 +76,27 @@ impl World {
                 [0.0; 3]
             };
         };
-        if self.parallel_stages() {
-            let (bodies, centres, vels) = (&mut self.bodies, &mut self.centres, &mut self.vels);
-            self.pool.install(|| {
+        let parallel = self.parallel_stage(Stage::Read);
+        let (bodies, centres, vels) = (&mut self.bodies, &mut self.centres, &mut self.vels);
+        let pool = &self.pool;
+        self.pool_choice[Stage::Read as usize].timed(parallel, || {
+            if parallel {
+                pool.install(|| {
+                    bodies
+                        .par_iter_mut()
+                        .zip(centres.par_iter_mut())
+                        .zip(vels.par_iter_mut())
+                        .with_min_len(PARALLEL_CHUNK)
+                        .for_each(one);
+                });
+            } else {
                 bodies
-                    .par_iter_mut()
-                    .zip(centres.par_iter_mut())
-                    .zip(vels.par_iter_mut())
-                    .with_min_len(PARALLEL_CHUNK)
+                    .iter_mut()
+                    .zip(centres.iter_mut())
+                    .zip(vels.iter_mut())
                     .for_each(one);
-            });
-        } else {
-            self.bodies
-                .iter_mut()
-                .zip(self.centres.iter_mut())
-                .zip(self.vels.iter_mut())
-                .for_each(one);
-        }
+            }
+        });
     }
 }
 

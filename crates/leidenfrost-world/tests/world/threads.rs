@@ -81,7 +81,8 @@ fn fig1a_at_chain_detail_is_identical_on_1_2_and_4_threads() {
 
 #[test]
 fn the_crowd_at_map_detail_is_identical_on_1_2_and_4_threads() {
-    // 500 spheres: the per-sphere stages go to the pool, and rapier's step has collisions.
+    // 500 spheres: the per-sphere stages may go to the pool (each stage tries it first, then
+    // whenever it probes: see `sim::pool`), and rapier's step has collisions.
     let mut scene = bundled("crowd.toml");
     scene.duration = 1.0;
     let one = identical_on_1_2_4_threads("crowd", &scene);
