@@ -7,7 +7,10 @@ use std::path::Path;
 include!("fingerprint.rs");
 
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // At run time, not `env!`: cargo reuses one compiled build script for clones of the crate at
+    // other paths sharing a target directory, and `env!` would fingerprint the first clone's files.
+    let dir = std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let root = Path::new(&dir);
     println!(
         "cargo:rustc-env=LEIDENFROST_MODEL_FINGERPRINT={}",
         fingerprint(root)
