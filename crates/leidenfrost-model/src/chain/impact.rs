@@ -186,7 +186,7 @@ pub fn auto_dt(params: &ChainParams, num: &Numerics, speed: f64) -> f64 {
         Stepper::Explicit => params.explicit_stability_limit(lambda_est),
         Stepper::Implicit => params.chain_stability_limit(lambda_est),
     };
-    let transits = num.fixed_step_in_transits(params.contact_area);
+    let transits = num.fixed_step_in_transits(params.contact_area, params.alpha);
     (STABILITY_SAFETY * stab).min(params.bond_transit_time() * transits)
 }
 

@@ -82,7 +82,9 @@ pub struct ChainLaw {
     /// Neo-Hookean spring constant kappa [N].
     #[cfg_attr(feature = "clap", arg(long, default_value_t = ChainLaw::default().kappa))]
     pub kappa: f64,
-    /// Pressure build-up rate alpha [Pa/s].
+    /// Pressure build-up rate alpha [Pa/s]. Above the paper's 1.5e8 the automatic step
+    /// shrinks as (1.5e8 / alpha)^1.1; the accuracy target is checked up to 6e8 (at 1.2e9 it
+    /// errs by 4.4e-3: give a --dt of a few 1e-8 s there).
     #[cfg_attr(feature = "clap", arg(long, default_value_t = ChainLaw::default().alpha))]
     pub alpha: f64,
     /// Pressure escape time tau [s].

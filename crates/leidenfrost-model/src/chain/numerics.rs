@@ -129,6 +129,32 @@ pub(crate) fn flight_steps_grow(law: ContactArea) -> bool {
     law == ContactArea::PlaneCut
 }
 
+/// Pressure build-up rate [Pa/s] of the calibration above: the paper's.
+pub(crate) const CALIBRATION_ALPHA: f64 = 1.5e8;
+
+/// Exponent of the fixed step's dependence on the pressure build-up rate alpha above the
+/// calibration's: the step is (CALIBRATION_ALPHA / alpha)^exponent of the calibrated one (no
+/// change below). A faster build-up makes the vapour's push on the bottom mass change faster,
+/// and the error falls as about h^2 there rather than h^2.7. Measured over the 40 heights of
+/// Fig. 4d, hot and cold, against the plain explicit scheme at dt = 1e-8 s (`examples/step_rule.rs`),
+/// worst rebound errors of fixed steps (no flight growth): alpha = 3e8 Pa/s: 1e-6, 8e-7, 6e-7,
+/// 5e-7 s err by 1.35e-3, 5.8e-4, 2.8e-4, 1.5e-4 (the calibrated rule's 1.28e-6 s, growing
+/// in flight, by 3.27e-3, and its steps of 0.94-1.2 us erratically by 1.0e-3 to 3.6e-3); alpha = 6e8: 1e-6, 5e-7, 2.5e-7, 1.25e-7 s by 2.2e-2,
+/// 4.8e-3, 1.5e-3, 3.8e-4 (the reference itself converged: against dt = 5e-9 s the same to
+/// 2e-4 of the error); alpha = 7.5e7 (half the paper's): the calibrated rule errs by 1.6e-4.
+/// The exponent gives the step meeting the target with a 15 % margin at 6e8, and ~0.6 us at
+/// 3e8; 4.5e8 and 1.2e9 were held out of the fit and checked (see the README's table).
+pub(crate) const ALPHA_STEP_EXPONENT: f64 = 1.1;
+
+/// The fixed step's share for the pressure build-up rate `alpha` [Pa/s] [-].
+pub(crate) fn alpha_step_share(alpha: f64) -> f64 {
+    if alpha > CALIBRATION_ALPHA {
+        (CALIBRATION_ALPHA / alpha).powf(ALPHA_STEP_EXPONENT)
+    } else {
+        1.0
+    }
+}
+
 /// The largest rebound error [-] over the Fig. 4d heights of a fixed step of 1.5e-6 s.
 pub(crate) const FIXED_REFERENCE_ACCURACY: f64 = 2.02e-3;
 
@@ -239,14 +265,15 @@ impl Numerics {
         ADAPTIVE_TOLERANCE_PER_ACCURACY * self.accuracy
     }
 
-    /// The fixed policy's step for the accuracy target and the contact-area law `law`, in bond
-    /// transit times [-]: calibrated on `plane_cut`, a share of it for `printed`.
-    pub(crate) fn fixed_step_in_transits(&self, law: ContactArea) -> f64 {
+    /// The fixed policy's step for the accuracy target, the contact-area law `law` and the
+    /// pressure build-up rate `alpha` [Pa/s], in bond transit times [-]: calibrated on
+    /// `plane_cut` at the paper's alpha, a share of it for `printed` and for a faster build-up.
+    pub(crate) fn fixed_step_in_transits(&self, law: ContactArea, alpha: f64) -> f64 {
         let share = match law {
             ContactArea::PlaneCut => 1.0,
             ContactArea::Printed => PRINTED_STEP_SHARE,
         };
-        share * self.plane_cut_step_in_transits()
+        share * alpha_step_share(alpha) * self.plane_cut_step_in_transits()
     }
 
     /// The fixed policy's step for the accuracy target with the `plane_cut` law [-].
@@ -258,5 +285,19 @@ impl Numerics {
             FIXED_ACCURACY_EXPONENTS[1]
         };
         FIXED_STEP_PER_TRANSIT * ratio.powf(exponent)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_alpha_calibration_is_the_paper_s_default() {
+        assert_eq!(CALIBRATION_ALPHA, crate::chain::ChainLaw::default().alpha);
+        assert_eq!(alpha_step_share(CALIBRATION_ALPHA), 1.0);
+        assert_eq!(alpha_step_share(0.5 * CALIBRATION_ALPHA), 1.0);
+        let double = alpha_step_share(2.0 * CALIBRATION_ALPHA);
+        assert!((double - 0.5f64.powf(ALPHA_STEP_EXPONENT)).abs() < 1e-15);
     }
 }

@@ -1,7 +1,9 @@
 //! The plain reference (the paper's explicit scheme as a straight loop) against the explicit
 //! stepper at the same fixed step, and its refusals.
 
-use leidenfrost_model::chain::{ImpactConfig, Numerics, Stepper, plain_reference, run_impact};
+use leidenfrost_model::chain::{
+    ChainParams, ImpactConfig, Numerics, Stepper, plain_reference, run_impact,
+};
 use leidenfrost_model::error::Error;
 use leidenfrost_model::material::ContactArea;
 use leidenfrost_model::studies::REFERENCE_DT;
@@ -94,21 +96,20 @@ fn plain_reference_refuses_an_unstable_step_and_bad_inputs() {
 /// writes them (its first line names the parameters and the step; then "H hot cold" [m]).
 const PRINTED_REFERENCE: &str = include_str!("printed_reference.txt");
 
-#[test]
-fn printed_law_default_numerics_meet_the_accuracy_target_over_fig4d() {
-    // The stored references are those of this build: the parameters and the step are the ones
-    // named, the heights are `sweep`'s, and two of them recomputed agree (the cold one to
-    // rounding, the hot one within what rounding does to it).
-    use leidenfrost_model::chain::{ChainParams, DEFAULT_ACCURACY};
+/// The same for the `plane_cut` law with alpha = 6e8 Pa/s, four times the paper's (`step_rule
+/// --alpha 6e8 --cache ...`; for it dt = 1e-8 s agrees with 5e-9 s to 1.4e-4).
+const ALPHA_6E8_REFERENCE: &str = include_str!("alpha6e8_reference.txt");
+
+/// Checks that the stored `reference` table is that of `params` and of this build (the
+/// parameters and the step are the ones named, the heights are `sweep`'s, and the lowest
+/// height recomputed agrees: cold to rounding, hot within what rounding does to it), then that
+/// the default numerics meet it at every height, hot and cold: the rebound within the accuracy
+/// target, the injection within the 2 %. Returns the worst (rebound, injection) errors.
+fn default_numerics_meet_the_target(params: ChainParams, reference: &str) -> (f64, f64) {
+    use leidenfrost_model::chain::DEFAULT_ACCURACY;
     use leidenfrost_model::studies::SweepPlan;
-    let params = ChainParams {
-        contact_area: ContactArea::Printed,
-        ..ChainParams::default()
-    };
-    let (key, rows) = PRINTED_REFERENCE.split_once('\n').unwrap();
+    let (key, rows) = reference.split_once('\n').unwrap();
     let stale = "stale: rerun the command in examples/step_rule.rs's header";
-    // Its step: 5e-9 s, finer than the usual 1e-8 s, which for this law is itself off by
-    // 1.2e-3 at one height (numerics.rs, `PRINTED_STEP_SHARE`).
     let dt: f64 = key.rsplit(' ').next().unwrap().parse().unwrap();
     assert!(dt <= REFERENCE_DT, "{stale}: {dt}");
     assert_eq!(key, format!("{params:?} reference dt {dt:e}"), "{stale}");
@@ -138,8 +139,6 @@ fn printed_law_default_numerics_meet_the_accuracy_target_over_fig4d() {
             again.rebound_height
         );
     }
-    // The default numerics at every height, hot and cold: the rebound within the accuracy
-    // target, the injection within the 2 %.
     use rayon::prelude::*;
     let got: Vec<(f64, f64)> = heights
         .par_iter()
@@ -160,7 +159,29 @@ fn printed_law_default_numerics_meet_the_accuracy_target_over_fig4d() {
         worst_rebound = worst_rebound.max(rebound);
         worst_injection = worst_injection.max(injection);
     }
-    eprintln!(
-        "printed law, worst errors: rebound {worst_rebound:.3e}, injection {worst_injection:.3e}"
-    );
+    (worst_rebound, worst_injection)
+}
+
+#[test]
+fn printed_law_default_numerics_meet_the_accuracy_target_over_fig4d() {
+    // Its step: 5e-9 s, finer than the usual 1e-8 s, which for this law is itself off by
+    // 1.2e-3 at one height (numerics.rs, `PRINTED_STEP_SHARE`).
+    let params = ChainParams {
+        contact_area: ContactArea::Printed,
+        ..ChainParams::default()
+    };
+    let (rebound, injection) = default_numerics_meet_the_target(params, PRINTED_REFERENCE);
+    eprintln!("printed law, worst errors: rebound {rebound:.3e}, injection {injection:.3e}");
+}
+
+#[test]
+fn four_times_the_paper_s_alpha_meets_the_accuracy_target_over_fig4d() {
+    // With the step calibrated at the paper's alpha only, this erred by 4.2e-2 on the rebound
+    // (numerics.rs, `ALPHA_STEP_EXPONENT`).
+    let params = ChainParams {
+        alpha: 6e8,
+        ..ChainParams::default()
+    };
+    let (rebound, injection) = default_numerics_meet_the_target(params, ALPHA_6E8_REFERENCE);
+    eprintln!("alpha = 6e8 Pa/s, worst errors: rebound {rebound:.3e}, injection {injection:.3e}");
 }
