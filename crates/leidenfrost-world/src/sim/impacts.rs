@@ -5,8 +5,8 @@
 use super::contact::{Contact, ContactState, Normal};
 use super::pool::Stage;
 use super::{
-    Body, Cause, DeathRow, ImpactRow, Level, Observer, PARALLEL_CHUNK, PARALLEL_SPHERES,
-    TRACE_INTERVAL, WAKE_SPEED, World,
+    Body, Cause, DeathRow, ImpactRow, Level, Observer, PARALLEL_CHUNK, TRACE_INTERVAL, WAKE_SPEED,
+    World,
 };
 use leidenfrost_model::bounce::DEFAULT_REST_HEIGHT;
 use leidenfrost_model::chain::{ImpactConfig, ImpactRun};
@@ -263,11 +263,10 @@ impl ApplyInputs<'_> {
 
 impl World {
     /// Whether the per-sphere stage `stage` goes to the pool: with more than one worker, enough
-    /// spheres, and the pool measured cheaper for it (the result is the same either way).
+    /// spheres (`PoolChoice::new`'s eligibility), and the pool measured cheaper for it (the
+    /// result is the same either way).
     pub(super) fn parallel_stage(&self, stage: Stage) -> bool {
-        self.pool.current_num_threads() > 1
-            && self.bodies.len() >= PARALLEL_SPHERES
-            && self.pool_choice[stage as usize].parallel()
+        self.pool_choice[stage as usize].parallel()
     }
 
     /// Stage 3: rim walls, spheres lost over the edge, and new contacts: a sphere that crossed

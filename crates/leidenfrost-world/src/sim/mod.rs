@@ -457,6 +457,7 @@ impl World {
         let r = sphere.radius();
         let bodies = place_spheres(&mut rapier, scene, &specs, params, &levels);
         let total_steps = (duration / dt).round().max(1.0) as u64;
+        let pool_eligible = pool.current_num_threads() > 1 && bodies.len() >= PARALLEL_SPHERES;
         let mut world = World {
             scene: scene.clone(),
             fidelity,
@@ -496,7 +497,7 @@ impl World {
             progress: progress::start(total_steps, "run: world steps"),
             wall,
             chain_wall: 0.0,
-            pool_choice: Default::default(),
+            pool_choice: [pool::PoolChoice::new(pool_eligible); 4],
         };
         world.read_state();
         world.remember_gaps();

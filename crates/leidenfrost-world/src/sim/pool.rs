@@ -30,17 +30,32 @@ pub(crate) enum Stage {
 }
 
 /// The running cost of one stage done serially and on the pool.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct PoolChoice {
+    /// Whether the pool may be used at all (more than one worker, enough spheres); if not, the
+    /// stage stays serial and is not timed (a small scene's step is a few microseconds).
+    eligible: bool,
     calls: u64,
     /// Running cost per call [s], serial and on the pool (`None`: not timed yet).
     cost: [Option<f64>; 2],
 }
 
 impl PoolChoice {
-    /// Whether the next call goes to the pool: each way once first (serially first), then the
-    /// cheaper, and the other one every `PROBE_EVERY` calls.
+    /// A stage's choice, `eligible` if the pool may be used at all.
+    pub(crate) fn new(eligible: bool) -> PoolChoice {
+        PoolChoice {
+            eligible,
+            calls: 0,
+            cost: [None, None],
+        }
+    }
+
+    /// Whether the next call goes to the pool: never if not eligible; else each way once first
+    /// (serially first), then the cheaper, and the other one every `PROBE_EVERY` calls.
     pub(crate) fn parallel(&self) -> bool {
+        if !self.eligible {
+            return false;
+        }
         match self.cost {
             [None, _] => false,
             [Some(_), None] => true,
@@ -50,6 +65,9 @@ impl PoolChoice {
 
     /// Times `work`, done on the pool if `parallel`, and keeps its cost.
     pub(crate) fn timed<T>(&mut self, parallel: bool, work: impl FnOnce() -> T) -> T {
+        if !self.eligible {
+            return work();
+        }
         let started = Instant::now();
         let out = work();
         self.record(parallel, started.elapsed().as_secs_f64());
@@ -69,7 +87,7 @@ mod tests {
 
     #[test]
     fn tries_both_ways_then_keeps_the_cheaper_and_probes_the_other() {
-        let mut c = PoolChoice::default();
+        let mut c = PoolChoice::new(true);
         assert!(!c.parallel(), "serial first");
         c.record(false, 1e-5);
         assert!(c.parallel(), "then the pool");
@@ -86,8 +104,18 @@ mod tests {
     }
 
     #[test]
+    fn stays_serial_and_untimed_when_not_eligible() {
+        let mut c = PoolChoice::new(false);
+        for _ in 0..3 * PROBE_EVERY {
+            assert!(!c.parallel());
+            c.timed(false, || ());
+        }
+        assert_eq!((c.calls, c.cost), (0, [None, None]));
+    }
+
+    #[test]
     fn follows_a_change_of_cost() {
-        let mut c = PoolChoice::default();
+        let mut c = PoolChoice::new(true);
         c.record(false, 1e-5);
         c.record(true, 4e-5);
         // The pool becomes four times cheaper than serial: after a few probes it is chosen.
