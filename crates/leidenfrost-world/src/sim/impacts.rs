@@ -20,6 +20,36 @@ use std::time::Instant;
 /// One sphere's index, bookkeeping, centre [m] and velocity [m/s], as the stages take them.
 type SphereMut<'a> = (usize, ((&'a mut Body, &'a mut [f64; 3]), &'a mut [f64; 3]));
 
+/// `one` for every sphere (its id, body, centre and velocity), on `pool` if `parallel`, else
+/// here; what it returns, in sphere order either way.
+fn per_sphere<T: Send>(
+    parallel: bool,
+    pool: &rayon::ThreadPool,
+    (bodies, centres, vels): (&mut [Body], &mut [[f64; 3]], &mut [[f64; 3]]),
+    one: impl Fn(SphereMut<'_>) -> Option<T> + Sync + Send,
+) -> Vec<T> {
+    if parallel {
+        pool.install(|| {
+            bodies
+                .par_iter_mut()
+                .zip(centres.par_iter_mut())
+                .zip(vels.par_iter_mut())
+                .enumerate()
+                .with_min_len(PARALLEL_CHUNK)
+                .filter_map(one)
+                .collect()
+        })
+    } else {
+        bodies
+            .iter_mut()
+            .zip(centres.iter_mut())
+            .zip(vels.iter_mut())
+            .enumerate()
+            .filter_map(one)
+            .collect()
+    }
+}
+
 /// What stage 3 found for one sphere, for the world to apply in sphere order.
 enum Started {
     /// It fell over the plate's edge.
@@ -303,28 +333,9 @@ impl World {
                 .sphere(b, c, v, radii[i], prev_centres[i], prev[i])
                 .map(|e| (i, e))
         };
-        let events: Vec<(usize, Started)> =
-            pool_choice[Stage::Start as usize].timed(parallel, || {
-                if parallel {
-                    pool.install(|| {
-                        bodies
-                            .par_iter_mut()
-                            .zip(centres.par_iter_mut())
-                            .zip(vels.par_iter_mut())
-                            .enumerate()
-                            .with_min_len(PARALLEL_CHUNK)
-                            .filter_map(one)
-                            .collect()
-                    })
-                } else {
-                    bodies
-                        .iter_mut()
-                        .zip(centres.iter_mut())
-                        .zip(vels.iter_mut())
-                        .enumerate()
-                        .filter_map(one)
-                        .collect()
-                }
+        let events: Vec<(usize, Started)> = pool_choice[Stage::Start as usize]
+            .timed(parallel, || {
+                per_sphere(parallel, pool, (bodies, centres, vels), one)
             });
         let mut any_live = false;
         for (i, event) in events {
@@ -425,28 +436,9 @@ impl World {
         };
         let one =
             |(i, ((b, c), v)): SphereMut<'_>| inputs.sphere(i, b, c, v, radii[i]).map(|e| (i, e));
-        let releases: Vec<(usize, Result<Released>)> =
-            pool_choice[Stage::Apply as usize].timed(parallel, || {
-                if parallel {
-                    pool.install(|| {
-                        bodies
-                            .par_iter_mut()
-                            .zip(centres.par_iter_mut())
-                            .zip(vels.par_iter_mut())
-                            .enumerate()
-                            .with_min_len(PARALLEL_CHUNK)
-                            .filter_map(one)
-                            .collect()
-                    })
-                } else {
-                    bodies
-                        .iter_mut()
-                        .zip(centres.iter_mut())
-                        .zip(vels.iter_mut())
-                        .enumerate()
-                        .filter_map(one)
-                        .collect()
-                }
+        let releases: Vec<(usize, Result<Released>)> = pool_choice[Stage::Apply as usize]
+            .timed(parallel, || {
+                per_sphere(parallel, pool, (bodies, centres, vels), one)
             });
         let any_live = releases
             .iter()
