@@ -160,16 +160,12 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
         }
         None => None,
     };
-    let origin_px = match (a.origin_px, view_px) {
-        (Some(p), _) => (p.0, p.1),
-        (None, Some((w, h))) => (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)),
-        (None, None) => (0.0, 0.0),
-    };
-    let units = Units {
-        metres_per_pixel: a.metres_per_pixel,
-        fps: a.fps,
-        origin_px,
-    };
+    let units = Units::of_camera(
+        a.metres_per_pixel,
+        a.fps,
+        a.origin_px.map(|p| (p.0, p.1)),
+        view_px,
+    );
     // Every flag is checked before any file (the scene, the tracks) is read; the defaults that
     // follow from the scene's diameter are checked once it is read.
     let given = StatsOptions {
@@ -194,10 +190,7 @@ pub fn tracks(a: TracksArgs) -> Result<()> {
     opts.cluster_distance = a.cluster_distance;
     opts.structure_frames = a.structure_frames;
     opts.validate()?;
-    let view = match (view_px, a.metres_per_pixel) {
-        (Some((w, h)), Some(m)) => Some(calibrate::View::of_camera(w, h, m, origin_px)),
-        _ => None,
-    };
+    let view = calibrate::View::of_units(view_px, &units);
     let mut sets: Vec<(String, Format, TrackStats)> = Vec::new();
     for f in &a.files {
         let name = f.display().to_string();
@@ -647,26 +640,22 @@ pub fn calibrate_kicks(a: CalibrateKicksArgs) -> Result<()> {
             s
         }
     };
-    let origin_px = match (a.origin_px, a.width.zip(a.height)) {
-        (Some(p), _) => (p.0, p.1),
-        (None, Some((w, h))) => (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)),
-        (None, None) => (0.0, 0.0),
-    };
-    let units = Units {
-        metres_per_pixel: a.metres_per_pixel,
-        fps: a.fps,
-        origin_px,
-    };
+    let size = a.width.zip(a.height);
+    let units = Units::of_camera(
+        a.metres_per_pixel,
+        a.fps,
+        a.origin_px.map(|p| (p.0, p.1)),
+        size,
+    );
     // Every flag is checked before the video's tracks are read.
     units.validate()?;
-    let view = match (a.width.zip(a.height), a.metres_per_pixel) {
-        (Some((w, h)), Some(m)) => {
-            check_count("--width", w as u64, 1, 1 << 20)?;
-            check_count("--height", h as u64, 1, 1 << 20)?;
-            Some(calibrate::View::of_camera(w, h, m, origin_px))
-        }
-        _ => None,
-    };
+    let view = calibrate::View::of_units(size, &units);
+    if view.is_some()
+        && let Some((w, h)) = size
+    {
+        check_count("--width", w as u64, 1, 1 << 20)?;
+        check_count("--height", h as u64, 1, 1 << 20)?;
+    }
     let (mut stats, _) = stats_setup(None, Some(sc.sphere.diameter), a.max_lag)?;
     let mut search = KickSearch {
         fraction_range: [a.fraction_range.0, a.fraction_range.1],

@@ -214,25 +214,16 @@ pub fn calibrate_kicks(
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let work = move || -> Result<serde_json::Value> {
-        let origin_px = match (o.origin_px, o.width.zip(o.height)) {
-            (Some(p), _) => p,
-            (None, Some((w, h))) => (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)),
-            (None, None) => (0.0, 0.0),
-        };
-        let units = Units {
-            metres_per_pixel: o.metres_per_pixel,
-            fps: o.fps,
-            origin_px,
-        };
+        let size = o.width.zip(o.height);
+        let units = Units::of_camera(o.metres_per_pixel, o.fps, o.origin_px, size);
         units.validate()?;
-        let view = match (o.width.zip(o.height), o.metres_per_pixel) {
-            (Some((w, h)), Some(m)) => {
-                check_count("width", w as u64, 1, 1 << 20)?;
-                check_count("height", h as u64, 1, 1 << 20)?;
-                Some(View::of_camera(w, h, m, origin_px))
-            }
-            _ => None,
-        };
+        let view = View::of_units(size, &units);
+        if view.is_some()
+            && let Some((w, h)) = size
+        {
+            check_count("width", w as u64, 1, 1 << 20)?;
+            check_count("height", h as u64, 1, 1 << 20)?;
+        }
         let d = sc.sphere.diameter;
         check_range("diameter", d, 1e-6, 10.0)?;
         let mut stats = leidenfrost::tracks::StatsOptions::new(d, Arena::BoundingBox);

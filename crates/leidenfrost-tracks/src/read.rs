@@ -48,6 +48,26 @@ pub const MAX_FRAME_SPAN: i64 = 1_000_000;
 pub const MAX_POSITION: f64 = 1e6;
 
 impl Units {
+    /// A top-down camera's units: `origin_px` if given, else the centre pixel of an image of
+    /// `size` (width, height) pixels (pixels centred at whole coordinates), else pixel (0, 0).
+    pub fn of_camera(
+        metres_per_pixel: Option<f64>,
+        fps: Option<f64>,
+        origin_px: Option<(f64, f64)>,
+        size: Option<(u32, u32)>,
+    ) -> Units {
+        let origin_px = match (origin_px, size) {
+            (Some(p), _) => p,
+            (None, Some((w, h))) => (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0)),
+            (None, None) => (0.0, 0.0),
+        };
+        Units {
+            metres_per_pixel,
+            fps,
+            origin_px,
+        }
+    }
+
     /// Checks the units (each named by its key: `metres_per_pixel`, `fps`, `origin_px`); a
     /// front end checks them before it reads the data.
     pub fn validate(&self) -> Result<()> {

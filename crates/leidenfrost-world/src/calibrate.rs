@@ -43,6 +43,7 @@
 use crate::scene::{Kicks, Scene};
 use crate::sim::{RunOptions, TrackSampler, run};
 use leidenfrost_model::error::{Error, Result, check_count, check_range};
+use leidenfrost_tracks::read::Units;
 use leidenfrost_tracks::{StatsDistance, StatsOptions, TrackStats, Tracks};
 use serde::Serialize;
 
@@ -96,6 +97,13 @@ impl View {
             x: [(-0.5 - cx) * m, (width as f64 - 0.5 - cx) * m],
             y: [(cy - height as f64 + 0.5) * m, (cy + 0.5) * m],
         }
+    }
+
+    /// The view of a camera of `size` (width, height) pixels with the scale and origin of
+    /// `units`, if both its size and its scale are known.
+    pub fn of_units(size: Option<(u32, u32)>, units: &Units) -> Option<View> {
+        let ((w, h), m) = size.zip(units.metres_per_pixel)?;
+        Some(View::of_camera(w, h, m, units.origin_px))
     }
 
     /// Whether the view holds the plate point (x, y) [m] (its edges included).
