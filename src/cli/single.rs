@@ -54,29 +54,6 @@ pub struct ImpactArgs {
     json: JsonFlag,
 }
 
-/// With `auto`, the parameters at the smallest N that meets the accuracy target (measured over
-/// 8 heights of Fig. 4d's range), and the measurement; else as given.
-fn level_of_detail(
-    params: leidenfrost::chain::ChainParams,
-    num: &leidenfrost::chain::Numerics,
-    auto: bool,
-) -> Result<(leidenfrost::chain::ChainParams, Option<studies::NChoice>)> {
-    if !auto {
-        return Ok((params, None));
-    }
-    let heights = SweepPlan {
-        points: 8,
-        ..SweepPlan::default()
-    }
-    .heights()?;
-    let choice = studies::smallest_n(&params, num, &heights)?;
-    let chosen = leidenfrost::chain::ChainParams {
-        n: choice.n,
-        ..params
-    };
-    Ok((chosen, Some(choice)))
-}
-
 /// The level-of-detail measurement of --n-auto: 8 heights, hot and cold, at --n and below [s]
 /// (bounded by twice the impacts at --n: N halves from one candidate to the next).
 fn n_auto_cost(
@@ -125,7 +102,7 @@ pub fn impact(a: ImpactArgs, m: &ArgMatches) -> Result<()> {
             },
         a.yes.yes,
     )?;
-    let (params, n_choice) = level_of_detail(params, &num, a.n_auto)?;
+    let (params, n_choice) = studies::level_of_detail(params, &num, a.n_auto)?;
     let mut cfg = ImpactConfig::from_height(params, num, a.height, !a.cold);
     if wants_trace {
         check_range("--trace-interval", a.trace_interval, 1e-9, 1.0)?;
@@ -275,7 +252,7 @@ pub fn sweep(a: SweepArgs, m: &ArgMatches) -> Result<()> {
             },
         a.yes.yes,
     )?;
-    let (params, n_choice) = level_of_detail(params, &num, a.n_auto)?;
+    let (params, n_choice) = studies::level_of_detail(params, &num, a.n_auto)?;
     let runs = studies::sweep_runs(&params, &heights);
     let Some(results) = a.shard.execute("sweep", &num, &runs)? else {
         return Ok(());

@@ -30,29 +30,6 @@ fn kwargs(py: Python<'_>, model: &str) -> PyResult<Map<String, Value>> {
     }
 }
 
-/// The level-of-detail choice of `--n-auto`: the smallest N whose rebounds over Fig. 4d's
-/// range (8 heights, hot and cold) stay within the accuracy of those at the given N.
-fn level_of_detail(
-    params: leidenfrost::chain::ChainParams,
-    num: &leidenfrost::chain::Numerics,
-    auto: bool,
-) -> Result<(leidenfrost::chain::ChainParams, Option<studies::NChoice>)> {
-    if !auto {
-        return Ok((params, None));
-    }
-    let heights = SweepPlan {
-        points: 8,
-        ..SweepPlan::default()
-    }
-    .heights()?;
-    let choice = studies::smallest_n(&params, num, &heights)?;
-    let chosen = leidenfrost::chain::ChainParams {
-        n: choice.n,
-        ..params
-    };
-    Ok((chosen, Some(choice)))
-}
-
 /// One impact (`leidenfrost impact --json`): the result's JSON, and the trace's columns when
 /// `trace_interval` is given.
 #[pyfunction]
@@ -70,7 +47,7 @@ fn impact<'py>(
     let work = move || -> Result<(Value, Vec<leidenfrost::chain::TraceRow>)> {
         check_range("height", height, 0.0, 100.0)?;
         let (params, num) = model::from_kwargs(&kw, false)?;
-        let (params, n_choice) = level_of_detail(params, &num, n_auto)?;
+        let (params, n_choice) = studies::level_of_detail(params, &num, n_auto)?;
         let mut cfg = ImpactConfig::from_height(params, num, height, hot);
         if let Some(dt) = trace_interval {
             check_range("trace_interval", dt, 1e-9, 1.0)?;
@@ -132,7 +109,7 @@ fn sweep(
                 k => k.into(),
             })
         })?;
-        let (params, n_choice) = level_of_detail(params, &num, n_auto)?;
+        let (params, n_choice) = studies::level_of_detail(params, &num, n_auto)?;
         let runs = studies::sweep_runs(&params, &heights);
         let results = studies::run_impacts("sweep: impacts", &num, &runs)?;
         let points = studies::sweep_points(&params, &results);

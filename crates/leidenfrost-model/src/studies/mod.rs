@@ -655,6 +655,32 @@ pub struct NChoice {
     pub reference_steps: u64,
 }
 
+/// `--n-auto`'s level of detail: with `auto`, the parameters at the smallest N that meets the
+/// accuracy target over 8 heights of Fig. 4d's range ([`smallest_n`]) and that measurement;
+/// else `params` as given.
+pub fn level_of_detail(
+    params: ChainParams,
+    num: &Numerics,
+    auto: bool,
+) -> Result<(ChainParams, Option<NChoice>)> {
+    if !auto {
+        return Ok((params, None));
+    }
+    let heights = SweepPlan {
+        points: 8,
+        ..SweepPlan::default()
+    }
+    .heights()?;
+    let choice = smallest_n(&params, num, &heights)?;
+    Ok((
+        ChainParams {
+            n: choice.n,
+            ..params
+        },
+        Some(choice),
+    ))
+}
+
 /// The level of detail in N for an accuracy target: the smallest N of [`N_CANDIDATES`] whose
 /// rebound heights, hot and cold, at every one of `heights` differ from those of the chain's
 /// own N (both with the numerics `num`) by at most `num.accuracy`, relatively; the chain's own
