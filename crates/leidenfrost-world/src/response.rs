@@ -45,7 +45,7 @@ pub(crate) fn stoppable_impact(
     while !run.advance_to(run.time() + STOP_SLICE)? {
         check_stop(stop, what)?;
     }
-    Ok(run.finish()?.result)
+    Ok(run.finish_without_gap_frequency()?.result)
 }
 
 /// Version of the map's file format and of the tabulation in this file.

@@ -646,7 +646,18 @@ impl ImpactRun {
     }
 
     /// The impact's result and traces; runs it to its end first if needed.
-    pub fn finish(mut self) -> Result<Impact> {
+    pub fn finish(self) -> Result<Impact> {
+        self.finish_with(true)
+    }
+
+    /// [`ImpactRun::finish`] without the gap's spectrum (`gap_frequency` is `None`): the
+    /// world, which reports no frequency, finishes thousands of impacts a second, and the
+    /// spectrum's FFT would be a sixth of its time at chain detail.
+    pub fn finish_without_gap_frequency(self) -> Result<Impact> {
+        self.finish_with(false)
+    }
+
+    fn finish_with(mut self, spectrum: bool) -> Result<Impact> {
         self.advance_to(f64::INFINITY)?;
         let cfg = &self.cfg;
         let p = &cfg.params;
@@ -669,7 +680,7 @@ impl ImpactRun {
         let mut gap_samples = self.gap_samples;
         let n_contact = ((contact_time / sample_dt).floor() as usize + 1).min(gap_samples.len());
         gap_samples.truncate(n_contact);
-        let gap_frequency = if self.max_gap > 0.0 {
+        let gap_frequency = if spectrum && self.max_gap > 0.0 {
             spectrum::dominant_frequency(&gap_samples, sample_dt, 1.0 / contact_time.max(dt))
         } else {
             None

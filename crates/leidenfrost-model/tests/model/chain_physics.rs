@@ -608,3 +608,25 @@ fn tradeoff_lists_a_step_unstable_at_a_further_height_as_refused() {
             .is_some_and(|e| e.is_finite() && e < 0.01)
     );
 }
+
+#[test]
+fn finishing_without_the_gap_s_spectrum_changes_nothing_else() {
+    // The world's finish: the same impact, the same numbers bit for bit, no frequency.
+    let cfg = ImpactConfig::new(0.035, true);
+    let full = ImpactRun::start(&cfg).unwrap().finish().unwrap();
+    let light = ImpactRun::start(&cfg)
+        .unwrap()
+        .finish_without_gap_frequency()
+        .unwrap();
+    let f = full
+        .result
+        .gap_frequency
+        .expect("the hot impact's gap rings");
+    assert!((1.0e3..5.0e3).contains(&f), "gap frequency {f} Hz");
+    assert_eq!(light.result.gap_frequency, None);
+    let mut light_result = light.result;
+    light_result.gap_frequency = full.result.gap_frequency;
+    light_result.wall_seconds = full.result.wall_seconds;
+    assert_eq!(format!("{light_result:?}"), format!("{:?}", full.result));
+    assert_eq!(light.gap_during_contact, full.gap_during_contact);
+}

@@ -96,7 +96,7 @@ impl Contact {
     pub fn finish(self, mass: f64) -> Result<Finished> {
         match self.normal {
             Normal::Chain(run) => {
-                let imp = run.finish()?;
+                let imp = run.finish_without_gap_frequency()?;
                 let trace = imp
                     .trace
                     .iter()

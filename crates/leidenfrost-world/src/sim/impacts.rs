@@ -383,10 +383,11 @@ impl World {
         };
         let is_live = |b: &Body| b.contact.as_ref().is_some_and(Contact::is_live);
         let live = self.bodies.iter().filter(|b| is_live(b)).count();
-        // Waking the pool costs more than one contact's step: go parallel from two up, each
-        // live chain a task of its own (they are few and their costs unequal, so a worker that
-        // took a range of spheres would leave the other idle); the rest, cheap, stay here.
-        let failure = if live >= 2 {
+        // Waking the pool costs more than one contact's step: go parallel from two up (and never
+        // on one worker, where the hand-off to it would only add a wake-up per step), each live
+        // chain a task of its own (they are few and their costs unequal, so a worker that took
+        // a range of spheres would leave the other idle); the rest, cheap, stay here.
+        let failure = if live >= 2 && self.pool.current_num_threads() > 1 {
             let (chains, rest): (Vec<_>, Vec<_>) = self
                 .bodies
                 .iter_mut()

@@ -2,7 +2,7 @@
 //! 2 and 4 worker threads (1 runs every per-sphere stage in turn on the calling thread, more
 //! share the spheres and rapier's step between the workers).
 
-use leidenfrost_world::scene::{Scene, load_scene};
+use leidenfrost_world::scene::{Fidelity, Scene, load_scene};
 use leidenfrost_world::sim::{RunOptions, RunOutput, run_collected};
 use std::path::{Path, PathBuf};
 
@@ -111,4 +111,32 @@ fn lifetime_s_ageing_spheres_are_identical_on_1_2_and_4_threads() {
         "{boiled} boiled away, {} fractured",
         crowd.summary.fractured
     );
+}
+
+#[test]
+fn a_crowd_at_chain_detail_is_identical_on_1_2_and_4_threads() {
+    // Many live chains at once: on more than one thread they advance on the workers, each a
+    // task of its own; on one, every chain advances in turn on the calling thread.
+    let mut scene = bundled("crowd.toml");
+    scene.fidelity = Fidelity::Chain;
+    scene.spawn.as_mut().expect("crowd.toml spawns").count = 40;
+    scene.duration = 0.4;
+    let one = identical_on_1_2_4_threads("crowd-chain", &scene);
+    // Most contacts that overlapped in time (each chain is live at least while in contact).
+    let mut ends: Vec<(f64, i32)> = one
+        .impacts
+        .iter()
+        .flat_map(|r| [(r.t, 1), (r.t + r.contact_time, -1)])
+        .collect();
+    ends.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let most = ends
+        .iter()
+        .scan(0, |live, &(_, d)| {
+            *live += d;
+            Some(*live)
+        })
+        .max()
+        .unwrap_or(0);
+    assert!(most >= 3, "at most {most} contacts at once");
+    assert!(one.summary.chain_wall_seconds > 0.0, "live chains ran");
 }
