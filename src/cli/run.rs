@@ -74,6 +74,8 @@ pub struct RunArgs {
     #[arg(long)]
     survival_plot: Option<PathBuf>,
     /// Worker threads for the world's step (default: all cores). Results do not depend on it.
+    /// With more than one, the tables (tracks, impacts, deaths) are also written on threads of
+    /// their own.
     #[arg(long)]
     threads: Option<usize>,
     /// Ignore the output paths written in the scene file.
@@ -197,7 +199,19 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
         }
         None => None,
     };
-    let mut sinks = Sinks::open(&paths, a.tracks_format, camera, n, &mut out, &ck)?;
+    // The tables are formatted and written on threads of their own unless one thread was asked
+    // for (or the machine has one core).
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let background = a.threads.unwrap_or(cores) != 1 && cores > 1;
+    let mut sinks = Sinks::open(
+        &paths,
+        a.tracks_format,
+        camera,
+        n,
+        &mut out,
+        &ck,
+        background,
+    )?;
     let opts = RunOptions {
         fidelity: a.fidelity,
         duration: a.duration,
@@ -314,20 +328,27 @@ impl RunPaths {
 }
 
 /// A table at `path`: written under its temporary name, or with checkpoints with its hash kept,
-/// or resumed at its target where the checkpoint left it (`kind` and `flag` name it).
-fn open_table<T: leidenfrost::output::table::Columns>(
+/// or resumed at its target where the checkpoint left it (`kind` and `flag` name it); on a
+/// thread of its own if `background`.
+fn open_table<T: leidenfrost::output::table::Columns + Clone + Send + 'static>(
     out: &mut Outputs,
     ck: &super::resume::Checkpointing,
     kind: &str,
     flag: &str,
     path: &std::path::Path,
+    background: bool,
 ) -> Result<CsvStream<T>> {
-    if let Some(mark) = ck.mark(kind) {
+    let table = if let Some(mark) = ck.mark(kind) {
         CsvStream::resume(path, flag, mark)
     } else if ck.active() {
         CsvStream::create_marked(&out.reserve(path))
     } else {
         CsvStream::create(&out.reserve(path))
+    }?;
+    if background {
+        table.in_background()
+    } else {
+        Ok(table)
     }
 }
 
@@ -529,6 +550,7 @@ impl Sinks {
         n: usize,
         out: &mut Outputs,
         ck: &super::resume::Checkpointing,
+        background: bool,
     ) -> Result<Sinks> {
         // trackpy's table is written as the run goes, at the camera's frames.
         let trackpy = match (&paths.tracks, format) {
@@ -543,14 +565,14 @@ impl Sinks {
         // Tables are written as the run goes; the figure keeps only the last trail.
         let tracks = match (&paths.tracks, format) {
             (Some(path), TracksFormat::Native) => Some((
-                open_table(out, ck, "tracks", "--tracks", path)?,
+                open_table(out, ck, "tracks", "--tracks", path, background)?,
                 path.clone(),
             )),
             _ => None,
         };
         let impacts = match &paths.impacts {
             Some(path) => Some((
-                open_table(out, ck, "impacts", "--impacts", path)?,
+                open_table(out, ck, "impacts", "--impacts", path, background)?,
                 path.clone(),
             )),
             None => None,
@@ -567,7 +589,7 @@ impl Sinks {
         };
         let deaths = match &paths.deaths {
             Some(path) => Some((
-                open_table(out, ck, "deaths", "--deaths", path)?,
+                open_table(out, ck, "deaths", "--deaths", path, background)?,
                 path.clone(),
             )),
             None => None,

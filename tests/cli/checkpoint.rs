@@ -263,9 +263,11 @@ fn fig1a_at_chain_detail_stopped_twice_resumes_byte_identical() {
 #[test]
 fn a_crowd_at_map_detail_stopped_and_killed_resumes_byte_identical() {
     let cache = scratch_cache();
+    let mut wholes = Vec::new();
     for threads in ["1", "2"] {
         let args = run_args(CROWD, "1.5", threads, true);
         let whole = whole_run(&format!("crowd-whole-{threads}"), &args, &cache);
+        wholes.push(whole.clone());
         let resumed = stopped_run(
             &format!("crowd-stopped-{threads}"),
             &args,
@@ -278,6 +280,8 @@ fn a_crowd_at_map_detail_stopped_and_killed_resumes_byte_identical() {
         #[cfg(feature = "recording")]
         same_recording(&whole.0, &resumed.0);
     }
+    // On 2 threads the tables are written on threads of their own: the same bytes.
+    same_tables(&wholes[0], &wholes[1]);
 }
 
 /// lifetime.toml's ageing crowd (mass boiled off, fractures, deaths), shortened: killed after
@@ -491,12 +495,19 @@ impl Drop for Tmpfs {
 /// no temporary file left.
 #[test]
 fn a_full_disk_stops_the_run_with_exit_1_and_the_last_checkpoint_intact() {
-    let d = fresh_dir("full-disk");
+    // On 1 thread the tables are written on the stepping thread, on 2 on threads of their own.
+    for threads in ["1", "2"] {
+        full_disk(threads);
+    }
+}
+
+fn full_disk(threads: &str) {
+    let d = fresh_dir(&format!("full-disk-{threads}"));
     let Some(_fs) = Tmpfs::mount(&d, 320) else {
         return;
     };
     let cache = scratch_cache();
-    let args = run_args(FIG1A, "12", "1", false);
+    let args = run_args(FIG1A, "12", threads, false);
     let mut a = args.clone();
     a.extend(["--checkpoint", "ck", "--checkpoint-every", "0.5"]);
     let o = command(&d, &cache, &a).output().unwrap();
@@ -513,7 +524,7 @@ fn a_full_disk_stops_the_run_with_exit_1_and_the_last_checkpoint_intact() {
         .collect();
     assert!(left.is_empty(), "temporaries left: {left:?}");
     // What it left resumes, elsewhere, to the uninterrupted run.
-    let copy = fresh_dir("full-disk-copy");
+    let copy = fresh_dir(&format!("full-disk-copy-{threads}"));
     for n in ["ck", "t.csv", "i.csv", "d.csv"] {
         std::fs::copy(d.join(n), copy.join(n)).unwrap();
     }
@@ -521,7 +532,7 @@ fn a_full_disk_stops_the_run_with_exit_1_and_the_last_checkpoint_intact() {
     r.extend(["--resume", "ck"]);
     let o = command(&copy, &cache, &r).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let whole = whole_run("full-disk-whole", &args, &cache);
+    let whole = whole_run(&format!("full-disk-whole-{threads}"), &args, &cache);
     same_tables(&whole, &(copy, o.stdout));
 }
 

@@ -87,24 +87,61 @@ impl std::io::Write for Counted {
 /// A CSV table written row by row as a run produces it (nothing kept in memory), header first.
 /// Write it to a temporary path from [`crate::files::Outputs::reserve`], so that the table
 /// appears at its target only when the run ends.
+///
+/// [`CsvStream::in_background`] moves the formatting and writing to a thread of its own (a
+/// crowd's tracks at 120 Hz are ~10 % of a run's work at map detail): rows go to it in batches
+/// through a bounded queue, in order, so the file is the same bytes; a write that fails there
+/// is reported by the next call here (a push soon after, or the next mark or finish).
 pub struct CsvStream<T> {
-    out: csv::Writer<Counted>,
     path: std::path::PathBuf,
-    /// Rows written [-].
+    /// Rows written, or queued for the writing thread [-].
     pub rows: u64,
-    row: std::marker::PhantomData<fn(&T)>,
+    way: Way<T>,
 }
+
+/// Where a table's rows are formatted and written.
+enum Way<T> {
+    /// The writer (boxed: it holds its buffers inline, ~0.5 kB).
+    Here(Box<csv::Writer<Counted>>),
+    Away(Away<T>),
+}
+
+/// The table's CSV writer.
+type Writer = csv::Writer<Counted>;
+
+/// Work for a table's writing thread.
+enum Job<T> {
+    Rows(Vec<T>),
+    Call(Box<dyn FnOnce(&mut Writer) + Send>),
+}
+
+/// The calling side of a table written on its own thread.
+struct Away<T> {
+    /// Rows not yet handed over.
+    pending: Vec<T>,
+    queue: Option<std::sync::mpsc::SyncSender<Job<T>>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+    /// The first failed write, for the next call to report; `failed` says there is one.
+    failure: std::sync::Arc<std::sync::Mutex<Option<Error>>>,
+    failed: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+/// Rows handed to the writing thread at once.
+const BATCH_ROWS: usize = 2048;
+/// Batches queued for the writing thread before a push waits for it (bounds the memory).
+const QUEUED_BATCHES: usize = 16;
 
 impl<T> std::fmt::Debug for CsvStream<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CsvStream")
             .field("path", &self.path)
             .field("rows", &self.rows)
+            .field("background", &matches!(self.way, Way::Away(_)))
             .finish_non_exhaustive()
     }
 }
 
-impl<T: Columns> CsvStream<T> {
+impl<T: Columns + Clone + Send + 'static> CsvStream<T> {
     /// Creates `path` and writes the header.
     pub fn create(path: &Path) -> Result<CsvStream<T>> {
         Self::create_with(path, None)
@@ -119,9 +156,9 @@ impl<T: Columns> CsvStream<T> {
     fn create_with(path: &Path, hash: Option<sha2::Sha256>) -> Result<CsvStream<T>> {
         let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
         let mut s = Self::writer(path, file, hash, 0, 0);
-        s.out
-            .write_record(T::COLUMNS)
-            .map_err(|e| csv_error(path, e))?;
+        if let Way::Here(w) = &mut s.way {
+            w.write_record(T::COLUMNS).map_err(|e| csv_error(path, e))?;
+        }
         Ok(s)
     }
 
@@ -147,10 +184,76 @@ impl<T: Columns> CsvStream<T> {
                 bytes,
             });
         CsvStream {
-            out,
             path: path.to_path_buf(),
             rows,
-            row: std::marker::PhantomData,
+            way: Way::Here(Box::new(out)),
+        }
+    }
+
+    /// The same table, formatted and written from now on by a thread of its own.
+    pub fn in_background(self) -> Result<CsvStream<T>> {
+        let CsvStream { path, rows, way } = self;
+        let Way::Here(mut out) = way else {
+            return Ok(CsvStream { path, rows, way });
+        };
+        let (queue, jobs) = std::sync::mpsc::sync_channel::<Job<T>>(QUEUED_BATCHES);
+        let failure = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let failed = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let (fail_to, flag, at) = (failure.clone(), failed.clone(), path.clone());
+        let thread = std::thread::Builder::new()
+            .name("leidenfrost-table".into())
+            .spawn(move || {
+                for job in jobs {
+                    match job {
+                        Job::Rows(rows) if !flag.load(std::sync::atomic::Ordering::Acquire) => {
+                            if let Err(e) = rows.iter().try_for_each(|r| out.serialize(r)) {
+                                *fail_to.lock().unwrap_or_else(|p| p.into_inner()) =
+                                    Some(csv_error(&at, e));
+                                flag.store(true, std::sync::atomic::Ordering::Release);
+                            }
+                        }
+                        Job::Rows(_) => {}
+                        Job::Call(call) => call(&mut out),
+                    }
+                }
+            })
+            .map_err(|e| {
+                Error::Internal(format!("the table's writing thread did not start: {e}"))
+            })?;
+        Ok(CsvStream {
+            path,
+            rows,
+            way: Way::Away(Away {
+                pending: Vec::with_capacity(BATCH_ROWS),
+                queue: Some(queue),
+                thread: Some(thread),
+                failure,
+                failed,
+            }),
+        })
+    }
+
+    /// Runs `call` on the writer, here or on the writing thread after every row pushed before
+    /// it (and reports a failed write first).
+    fn on_writer<R: Send + 'static>(
+        &mut self,
+        call: impl FnOnce(&mut Writer) -> R + Send + 'static,
+    ) -> Result<R> {
+        match &mut self.way {
+            Way::Here(out) => Ok(call(out)),
+            Way::Away(away) => {
+                away.hand_over(&self.path)?;
+                let (reply, answer) = std::sync::mpsc::sync_channel(1);
+                away.send(
+                    Job::Call(Box::new(move |out| {
+                        let _ = reply.send(call(out));
+                    })),
+                    &self.path,
+                )?;
+                let r = answer.recv().map_err(|_| away.gone(&self.path));
+                away.check()?;
+                r
+            }
         }
     }
 
@@ -158,48 +261,124 @@ impl<T: Columns> CsvStream<T> {
     /// `kind`), for a checkpoint. Only for a table made by [`CsvStream::create_marked`] or
     /// [`CsvStream::resume`].
     pub fn mark(&mut self, kind: &str) -> Result<crate::checkpoint::TableMark> {
-        // Flushes the csv buffer, then `Counted` and its file buffer.
-        self.out.flush().map_err(|e| Error::io(&self.path, e))?;
-        let counted = self.out.get_ref();
-        counted
-            .inner
-            .get_ref()
-            .sync_data()
-            .map_err(|e| Error::io(&self.path, e))?;
-        let hash = counted
-            .hash
-            .clone()
-            .ok_or_else(|| Error::Internal("a table marked without its hash".into()))?;
-        use sha2::Digest;
-        Ok(crate::checkpoint::TableMark {
-            kind: kind.to_string(),
-            rows: self.rows,
-            bytes: counted.bytes,
-            sha256: crate::hex(&hash.finalize()),
-        })
+        let (path, rows, kind) = (self.path.clone(), self.rows, kind.to_string());
+        self.on_writer(move |out| {
+            // Flushes the csv buffer, then `Counted` and its file buffer.
+            out.flush().map_err(|e| Error::io(&path, e))?;
+            let counted = out.get_ref();
+            counted
+                .inner
+                .get_ref()
+                .sync_data()
+                .map_err(|e| Error::io(&path, e))?;
+            let hash = counted
+                .hash
+                .clone()
+                .ok_or_else(|| Error::Internal("a table marked without its hash".into()))?;
+            use sha2::Digest;
+            Ok(crate::checkpoint::TableMark {
+                kind,
+                rows,
+                bytes: counted.bytes,
+                sha256: crate::hex(&hash.finalize()),
+            })
+        })?
     }
 
     /// Cuts the table back to `mark` (after a failed write: the rows after the last checkpoint
     /// go, the table is the checkpoint's again). Best effort.
     pub fn cut_to(&mut self, mark: &crate::checkpoint::TableMark) {
-        let _ = self.out.flush();
-        let counted = self.out.get_ref();
-        let _ = counted.inner.get_ref().set_len(mark.bytes);
-        let _ = counted.inner.get_ref().sync_data();
+        let bytes = mark.bytes;
+        let cut = move |out: &mut Writer| {
+            let _ = out.flush();
+            let counted = out.get_ref();
+            let _ = counted.inner.get_ref().set_len(bytes);
+            let _ = counted.inner.get_ref().sync_data();
+        };
+        if let Way::Away(away) = &mut self.way {
+            // What was not written yet goes anyway, and a failed write is why we are here.
+            away.pending.clear();
+            away.failed
+                .store(false, std::sync::atomic::Ordering::Release);
+        }
+        let _ = self.on_writer(cut);
     }
 
     /// Appends one row.
     pub fn push(&mut self, row: &T) -> Result<()> {
-        self.out
-            .serialize(row)
-            .map_err(|e| csv_error(&self.path, e))?;
+        match &mut self.way {
+            Way::Here(out) => out.serialize(row).map_err(|e| csv_error(&self.path, e))?,
+            Way::Away(away) => {
+                away.check()?;
+                away.pending.push(row.clone());
+                if away.pending.len() >= BATCH_ROWS {
+                    away.hand_over(&self.path)?;
+                }
+            }
+        }
         self.rows += 1;
         Ok(())
     }
 
     /// Flushes the table to its file.
     pub fn finish(&mut self) -> Result<()> {
-        self.out.flush().map_err(|e| Error::io(&self.path, e))
+        let path = self.path.clone();
+        self.on_writer(move |out| out.flush().map_err(|e| Error::io(&path, e)))?
+    }
+}
+
+impl<T> Away<T> {
+    /// The first failed write, if any (taken: reported once).
+    fn check(&mut self) -> Result<()> {
+        if self.failed.load(std::sync::atomic::Ordering::Acquire)
+            && let Some(e) = self
+                .failure
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .take()
+        {
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, job: Job<T>, path: &Path) -> Result<()> {
+        match &self.queue {
+            Some(q) => q.send(job).map_err(|_| self.gone(path)),
+            None => Err(self.gone(path)),
+        }
+    }
+
+    /// Hands the pending rows to the writing thread.
+    fn hand_over(&mut self, path: &Path) -> Result<()> {
+        if self.pending.is_empty() {
+            return Ok(());
+        }
+        let rows = std::mem::replace(&mut self.pending, Vec::with_capacity(BATCH_ROWS));
+        self.send(Job::Rows(rows), path)
+    }
+
+    fn gone(&self, path: &Path) -> Error {
+        Error::Internal(format!(
+            "the writing thread of {} stopped (it panicked)",
+            path.display()
+        ))
+    }
+}
+
+impl<T> Drop for Away<T> {
+    /// Hands over what is left and waits for the thread to write it (the writer flushes as it
+    /// drops, as a table written here does).
+    fn drop(&mut self) {
+        if !self.pending.is_empty()
+            && let Some(q) = &self.queue
+        {
+            let _ = q.send(Job::Rows(std::mem::take(&mut self.pending)));
+        }
+        self.queue = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
     }
 }
 
@@ -321,5 +500,85 @@ mod tests {
         );
         whole.pop();
         std::fs::remove_dir_all(&whole).ok();
+    }
+
+    fn impact_rows(n: usize) -> Vec<ImpactRow> {
+        (0..n)
+            .map(|i| ImpactRow {
+                t: 1e-3 * i as f64,
+                id: i % 97,
+                v_in: 0.5 + 1e-4 * i as f64,
+                v_out: 0.6,
+                energy_change: -1e-6 * (i as f64).sqrt(),
+                contact_time: 6e-3,
+                mass: 3e-4,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_table_written_in_the_background_is_the_same_bytes_with_the_same_marks() {
+        let dir = std::env::temp_dir().join(format!("leidenfrost-bg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let rows = impact_rows(3 * BATCH_ROWS + 17);
+        let mut marks = Vec::new();
+        for background in [false, true] {
+            let path = dir.join(format!("impacts-{background}.csv"));
+            let mut s = CsvStream::<ImpactRow>::create_marked(&path).unwrap();
+            if background {
+                s = s.in_background().unwrap();
+            }
+            let mut these = Vec::new();
+            for (i, r) in rows.iter().enumerate() {
+                s.push(r).unwrap();
+                if i % 2500 == 7 {
+                    these.push(s.mark("impacts").unwrap());
+                }
+            }
+            these.push(s.mark("impacts").unwrap());
+            s.finish().unwrap();
+            let whole = std::fs::read(&path).unwrap();
+            // Cut back to the second mark (after a failed write): the table is the mark's.
+            s.cut_to(&these[1]);
+            drop(s);
+            let cut = std::fs::read(&path).unwrap();
+            assert_eq!(cut.len() as u64, these[1].bytes);
+            assert_eq!(cut[..], whole[..cut.len()]);
+            marks.push((these, whole));
+        }
+        let (here, away) = (&marks[0], &marks[1]);
+        assert_eq!(here.0.len(), 4);
+        for (a, b) in here.0.iter().zip(&away.0) {
+            assert_eq!((a.rows, a.bytes, &a.sha256), (b.rows, b.bytes, &b.sha256));
+        }
+        assert_eq!(here.1, away.1, "the same bytes");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_failed_write_in_the_background_is_reported() {
+        // /dev/full refuses every write (ENOSPC): the table must say so, by a push or by its
+        // finish, never end as if written.
+        let full = Path::new("/dev/full");
+        assert!(
+            full.exists() || !cfg!(target_os = "linux"),
+            "Linux has /dev/full"
+        );
+        if !full.exists() {
+            return;
+        }
+        let mut s = CsvStream::<ImpactRow>::create(full)
+            .unwrap()
+            .in_background()
+            .unwrap();
+        let rows = impact_rows(4 * BATCH_ROWS);
+        let pushed = rows.iter().try_for_each(|r| s.push(r));
+        let err = pushed
+            .and_then(|()| s.finish())
+            .expect_err("the write fails");
+        let text = err.to_string();
+        assert!(text.contains("/dev/full"), "{text}");
+        // Reported once; the table stays usable as a value and drops without hanging.
+        drop(s);
     }
 }
