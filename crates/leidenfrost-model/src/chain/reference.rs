@@ -122,6 +122,81 @@ struct Plain {
     lambda_min: f64,
 }
 
+/// The tension pass over heights `y` into the padded tensions `t`: the sum of the heights and
+/// the smallest stretch. Compiled for AVX2 too and picked at run time, as the stepper's passes
+/// are (the same operations in the same order: the same numbers), so that the yardstick uses
+/// the machine as the default does.
+fn spring_pass(y: &[f64], t: &mut [f64], kappa: f64, inv_delta: f64) -> (f64, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { spring_pass_avx2(y, t, kappa, inv_delta) };
+    }
+    spring_pass_body(y, t, kappa, inv_delta)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn spring_pass_avx2(y: &[f64], t: &mut [f64], kappa: f64, inv_delta: f64) -> (f64, f64) {
+    spring_pass_body(y, t, kappa, inv_delta)
+}
+
+#[inline(always)]
+fn spring_pass_body(y: &[f64], t: &mut [f64], kappa: f64, inv_delta: f64) -> (f64, f64) {
+    let n = y.len();
+    let mut sums = [0.0f64; LANES];
+    let mut lmin = [f64::INFINITY; LANES];
+    let mut spring = |l: usize, lo: f64, hi: f64, t: &mut f64| {
+        let lambda = (hi - lo) * inv_delta;
+        let inv = 1.0 / lambda;
+        *t = kappa * (lambda - inv * inv);
+        sums[l] += hi;
+        lmin[l] = if lambda < lmin[l] { lambda } else { lmin[l] };
+    };
+    let (lo, hi) = (&y[..n - 1], &y[1..]);
+    let mut lo_c = lo.chunks_exact(LANES);
+    let mut hi_c = hi.chunks_exact(LANES);
+    let mut t_c = t[1..n].chunks_exact_mut(LANES);
+    for ((lo, hi), t) in (&mut lo_c).zip(&mut hi_c).zip(&mut t_c) {
+        for l in 0..LANES {
+            spring(l, lo[l], hi[l], &mut t[l]);
+        }
+    }
+    let rest = lo_c.remainder().iter().zip(hi_c.remainder());
+    for (l, ((lo, hi), t)) in rest.zip(t_c.into_remainder()).enumerate() {
+        spring(l, *lo, *hi, t);
+    }
+    let lambda = lmin[0].min(lmin[1]).min(lmin[2].min(lmin[3]));
+    (y[0] + (sums[0] + sums[1]) + (sums[2] + sums[3]), lambda)
+}
+
+/// Kick and drift of masses 1..N-1 (`w`, `y` from mass 1, `t` the padded tensions from
+/// spring 0): w += c (t[i+1] - t[i]) - g_kick, y += h w. AVX2 as [`spring_pass`].
+fn kick_drift_pass(w: &mut [f64], y: &mut [f64], t: &[f64], k: [f64; 3]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        return unsafe { kick_drift_pass_avx2(w, y, t, k) };
+    }
+    kick_drift_pass_body(w, y, t, k)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn kick_drift_pass_avx2(w: &mut [f64], y: &mut [f64], t: &[f64], k: [f64; 3]) {
+    kick_drift_pass_body(w, y, t, k)
+}
+
+#[inline(always)]
+fn kick_drift_pass_body(w: &mut [f64], y: &mut [f64], t: &[f64], [c, g_kick, h]: [f64; 3]) {
+    let n = w.len();
+    let (y, tl, tr) = (&mut y[..n], &t[..n], &t[1..=n]);
+    for (((w, y), tl), tr) in w.iter_mut().zip(y.iter_mut()).zip(tl).zip(tr) {
+        *w += c * (tr - tl) - g_kick;
+        *y += h * *w;
+    }
+}
+
 impl Plain {
     fn new(p: &ChainParams, hot: bool, speed: f64) -> Plain {
         let n = p.n;
@@ -152,33 +227,9 @@ impl Plain {
     /// Every spring's tension at the current heights; returns the sum of the heights and
     /// keeps the smallest stretch reached.
     fn tensions(&mut self) -> f64 {
-        let (kappa, inv_delta) = (self.p.kappa, self.inv_delta);
-        let n = self.y.len();
-        let mut sums = [0.0f64; LANES];
-        let mut lmin = [f64::INFINITY; LANES];
-        let mut spring = |l: usize, lo: f64, hi: f64, t: &mut f64| {
-            let lambda = (hi - lo) * inv_delta;
-            let inv = 1.0 / lambda;
-            *t = kappa * (lambda - inv * inv);
-            sums[l] += hi;
-            lmin[l] = if lambda < lmin[l] { lambda } else { lmin[l] };
-        };
-        let (lo, hi) = (&self.y[..n - 1], &self.y[1..]);
-        let mut lo_c = lo.chunks_exact(LANES);
-        let mut hi_c = hi.chunks_exact(LANES);
-        let mut t_c = self.t[1..n].chunks_exact_mut(LANES);
-        for ((lo, hi), t) in (&mut lo_c).zip(&mut hi_c).zip(&mut t_c) {
-            for l in 0..LANES {
-                spring(l, lo[l], hi[l], &mut t[l]);
-            }
-        }
-        let rest = lo_c.remainder().iter().zip(hi_c.remainder());
-        for (l, ((lo, hi), t)) in rest.zip(t_c.into_remainder()).enumerate() {
-            spring(l, *lo, *hi, t);
-        }
-        let lambda = lmin[0].min(lmin[1]).min(lmin[2].min(lmin[3]));
+        let (sum_y, lambda) = spring_pass(&self.y, &mut self.t, self.p.kappa, self.inv_delta);
         self.lambda_min = self.lambda_min.min(lambda);
-        self.y[0] + (sums[0] + sums[1]) + (sums[2] + sums[3])
+        sum_y
     }
 
     /// Pressure impulse per area [Pa s] over `h` from `p0` and the pressure at its end.
@@ -301,14 +352,12 @@ impl Plain {
         let lag = self.pending + half;
         let (c, g_kick) = (lag / m, lag * g);
         let n = self.y.len();
-        for ((w, y), t) in self.w[1..]
-            .iter_mut()
-            .zip(&mut self.y[1..])
-            .zip(self.t[1..=n].windows(2))
-        {
-            *w += c * (t[1] - t[0]) - g_kick;
-            *y += h * *w;
-        }
+        kick_drift_pass(
+            &mut self.w[1..],
+            &mut self.y[1..],
+            &self.t[1..=n],
+            [c, g_kick, h],
+        );
         self.y[0] = y0_new;
         self.w[0] = v;
         let sum_y = self.tensions();
