@@ -29,11 +29,14 @@ pub(crate) const CHAIN_IMPACT_SECONDS: f64 = 0.01;
 /// Wall time of one world step whatever the number of spheres: rapier's pipeline, the
 /// bookkeeping and the observers [s]. Measured with [`SPHERE_STEP_SECONDS`] (CPU time): 3.3 us
 /// per step for one sphere, 10 us for fig1a.toml's five, 0.45 ms for crowd.toml's 500 (map or
-/// restitution alike; one sphere for 1e5 s took about ten minutes).
+/// restitution alike; one sphere for 1e5 s took about ten minutes), on the project's Intel Xeon
+/// VM; crowd.toml took 0.19 ms per step on its AMD EPYC (Zen 5) VM (2026-12-25).
 const WORLD_STEP_SECONDS: f64 = 2.5e-6;
 
-/// Wall time of one sphere through one world step at map detail (rapier included) [s].
-const SPHERE_STEP_SECONDS: f64 = 1.5e-6;
+/// Wall time of one sphere through one world step at map detail (rapier included) [s]: between
+/// the two machines' 0.9 and 0.4 us, nearer the slower (it was 1.5 us, which the faster
+/// machine beat by more than 4 times).
+const SPHERE_STEP_SECONDS: f64 = 1.0e-6;
 
 /// Impacts per sphere per simulated second on a hot plate [1/s] (measured: 6.3 on fig1a.toml
 /// over 30 s, 7.5 on crowd.toml).

@@ -455,7 +455,10 @@ fn estimates_match_measured_time_on_the_bundled_scenes() {
         (FIG1A, Fidelity::Map, 1.0),    // the map: 200 impacts, then 5 spheres
         (LIFETIME, Fidelity::Map, 0.5), // 5 maps of 200 impacts
         (FIG1A, Fidelity::Chain, 0.3),  // live chains
-        (CROWD, Fidelity::Map, 0.2),    // 500 spheres, the map cached
+        // 500 spheres, the map cached; a whole second, bounces and collisions (the regime the
+        // per-sphere constant stands for: in 0.2 s the run was mostly its start and free fall,
+        // 0.04 s on a fast machine, 4.3x under the estimate).
+        (CROWD, Fidelity::Map, 1.0),
         (FIG1A, Fidelity::Restitution, 5.0), // world steps alone
     ];
     let mut report = Vec::new();
