@@ -201,8 +201,7 @@ pub fn run(a: RunArgs, m: &clap::ArgMatches) -> Result<()> {
     };
     // The tables are formatted and written on threads of their own unless one thread was asked
     // for (or the machine has one core).
-    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-    let background = a.threads.unwrap_or(cores) != 1 && cores > 1;
+    let background = a.threads != Some(1) && leidenfrost::world::cost::cores() > 1.0;
     let mut sinks = Sinks::open(
         &paths,
         a.tracks_format,

@@ -99,15 +99,15 @@ pub struct CsvStream<T> {
     way: Way<T>,
 }
 
+/// The table's CSV writer.
+type Writer = csv::Writer<Counted>;
+
 /// Where a table's rows are formatted and written.
 enum Way<T> {
     /// The writer (boxed: it holds its buffers inline, ~0.5 kB).
-    Here(Box<csv::Writer<Counted>>),
+    Here(Box<Writer>),
     Away(Away<T>),
 }
-
-/// The table's CSV writer.
-type Writer = csv::Writer<Counted>;
 
 /// Work for a table's writing thread.
 enum Job<T> {
@@ -296,8 +296,10 @@ impl<T: Columns + Clone + Send + 'static> CsvStream<T> {
             let _ = counted.inner.get_ref().sync_data();
         };
         if let Way::Away(away) = &mut self.way {
-            // What was not written yet goes anyway, and a failed write is why we are here.
+            // What was not written yet goes anyway, and a failed write is why we are here:
+            // the thread writes again, with no failure left to report.
             away.pending.clear();
+            *away.failure.lock().unwrap_or_else(|p| p.into_inner()) = None;
             away.failed
                 .store(false, std::sync::atomic::Ordering::Release);
         }
